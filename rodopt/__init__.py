@@ -1,0 +1,18 @@
+"""rodopt — equilibria of inextensible elastic Kirchhoff rods.
+
+The discrete energy of Dondl, Hounkpe & Jesenko (Γ-convergence of a discrete Kirchhoff
+rod energy) is built symbolically in CasADi and minimised by IPOPT under hard
+constraints (clamped frames, length).
+"""
+from .energy import DiscreteEnergy, discrete_energy
+from .result import Reaction, Result, Stats
+from .scene import Clamp, Free, Pin, Rod, Scene, UniformLoad
+from .solve import solve
+from .status import STATUSES
+
+__all__ = [
+    "Rod", "Scene", "Clamp", "Pin", "Free", "UniformLoad",
+    "solve", "Result", "Reaction", "Stats", "STATUSES",
+    "discrete_energy", "DiscreteEnergy",
+]
+__version__ = "0.1.0"

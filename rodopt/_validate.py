@@ -1,0 +1,55 @@
+"""Input checks shared by the scene dataclasses: every failure is a ``ValueError``
+that names the field and says what was expected."""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+
+def finite_scalar(name: str, value: float, *, positive: bool = False,
+                  nonnegative: bool = False) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v!r}")
+    if positive and v <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {v!r}")
+    if nonnegative and v < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {v!r}")
+    return v
+
+
+def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[float, float, float]:
+    """Return a 3-vector as a tuple of floats (normalised if ``unit``).
+
+    Accepts 2-vectors for planar input (z = 0).  Raises ``ValueError`` naming ``name``
+    for a wrong length, non-finite entries, or a zero vector where a direction is needed.
+    """
+    try:
+        a = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a sequence of 2 or 3 real numbers, got {value!r}") from None
+    if a.size == 2:
+        a = np.append(a, 0.0)
+    if a.size != 3:
+        raise ValueError(f"{name} must have 2 or 3 components, got {a.size}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {tuple(a)}")
+    if unit:
+        n = float(np.linalg.norm(a))
+        if n < 1e-12:
+            raise ValueError(f"{name} must be a nonzero direction, got {tuple(a)}")
+        a = a / n
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def choice(name: str, value: str, allowed: Sequence[str]) -> str:
+    """Check that ``value`` is one of ``allowed``."""
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
+    return value

@@ -1,0 +1,116 @@
+"""Discrete geometry of a polygonal rod (paper, subsections "Discrete rods" and
+"Bishop frame"): edges, lengths, unit tangents, turning angles, parallel transport and
+the discrete Bishop frame, and the twist between two edge frames.
+
+Arrays: nodes ``X`` have shape (N+1, 3), edges (N, 3), frames (N, 3, 3) with columns
+(tangent, d2, d3).  The per-edge primitives (``transport``, ``frame_twist``) also work on
+CasADi 3×1 columns.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _backend as bk
+
+
+def edges(X: np.ndarray) -> np.ndarray:
+    """Edge vectors ``e_i = x_i − x_{i−1}``, shape (N, 3)."""
+    X = np.asarray(X, dtype=float)
+    return X[1:] - X[:-1]
+
+
+def lengths(X: np.ndarray) -> np.ndarray:
+    """Edge lengths ``r_i = |e_i|``, shape (N,)."""
+    return np.linalg.norm(edges(X), axis=1)
+
+
+def tangents(X: np.ndarray) -> np.ndarray:
+    """Unit edge tangents ``t_i = e_i / r_i``, shape (N, 3)."""
+    e = edges(X)
+    return e / np.linalg.norm(e, axis=1)[:, None]
+
+
+def turning_angles(X: np.ndarray) -> np.ndarray:
+    """Turning angles ``ψ_i ∈ [0, π]`` between edges i and i+1, shape (N−1,).
+
+    Computed as ``atan2(|t_i × t_{i+1}|, t_i·t_{i+1})``, accurate near 0 and π."""
+    t = tangents(X)
+    return np.arctan2(np.linalg.norm(np.cross(t[:-1], t[1:]), axis=1),
+                      np.sum(t[:-1] * t[1:], axis=1))
+
+
+def transport(v, ta, tb):
+    """Parallel transport of ``v`` from unit tangent ``ta`` to unit tangent ``tb``.
+
+    The rotation about ``ta × tb`` by the angle between them (Rodrigues):
+    ``P v = (ta·tb) v + (ta×tb)×v + ((ta×tb)·v)/(1 + ta·tb) (ta×tb)``.
+    Undefined only for a 180° turn (``ta·tb = −1``).
+    """
+    k = bk.cross(ta, tb)
+    c = bk.dot(ta, tb)
+    return bk.scale(c, v) + bk.cross(k, v) + bk.scale(bk.dot(k, v) / (1.0 + c), k)
+
+
+def frame_twist(ta, da, tb, db):
+    """Signed twist angle from frame (ta, da) to frame (tb, db), in (−π, π].
+
+    The angle by which ``db`` is rotated about ``tb`` away from the parallel transport of
+    ``da``; for frames given as Bishop frames rotated by angles ``φ_a``, ``φ_b`` it equals
+    ``φ_b − φ_a`` (mod 2π).  Written without division: both atan2 arguments carry the
+    positive factor ``1 + ta·tb``, so it is smooth for all but 180° turns.
+    """
+    c1 = 1.0 + bk.dot(ta, tb)
+    # (1 + ta·tb) · P(da), valid for da ⟂ ta
+    pd = bk.scale(c1, da) - bk.scale(bk.dot(tb, da), ta + tb)
+    return bk.atan2(bk.dot(bk.cross(pd, db), tb), bk.dot(pd, db))
+
+
+def bishop_frames(X: np.ndarray, d2_first=None) -> np.ndarray:
+    """Discrete Bishop frames by parallel transport from the first edge.
+
+    Parameters
+    ----------
+    X : (N+1, 3) array
+        Nodes.
+    d2_first : (3,) array, optional
+        Second director of edge 1 (made perpendicular to ``t_1``); default: +z made
+        perpendicular (or +x if ``t_1`` is along z).
+
+    Returns
+    -------
+    (N, 3, 3) array
+        Frames with columns (t_i, b2_i, b3_i), ``b3 = t × b2``.
+    """
+    t = tangents(X)
+    if d2_first is None:
+        ref = np.array([0.0, 0.0, 1.0]) if abs(t[0, 2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    else:
+        ref = np.asarray(d2_first, dtype=float)
+    b = ref - np.dot(ref, t[0]) * t[0]
+    b /= np.linalg.norm(b)
+    out = np.empty((len(t), 3, 3))
+    for i in range(len(t)):
+        if i > 0:
+            b = transport(b, t[i - 1], t[i])
+            b -= np.dot(b, t[i]) * t[i]  # keep orthogonality against round-off
+            b /= np.linalg.norm(b)
+        out[i, :, 0] = t[i]
+        out[i, :, 1] = b
+        out[i, :, 2] = np.cross(t[i], b)
+    return out
+
+
+def material_frames(X: np.ndarray, angles: np.ndarray, d2_first=None) -> np.ndarray:
+    """Bishop frames rotated about each tangent by ``angles`` (shape (N,)), (N, 3, 3)."""
+    B = bishop_frames(X, d2_first)
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    out = B.copy()
+    out[:, :, 1] = c * B[:, :, 1] + s * B[:, :, 2]
+    out[:, :, 2] = -s * B[:, :, 1] + c * B[:, :, 2]
+    return out
+
+
+def frame_twists(frames: np.ndarray) -> np.ndarray:
+    """Twist angles between consecutive frames, shape (N−1,), from (N, 3, 3) frames."""
+    t, d = frames[:, :, 0], frames[:, :, 1]
+    return frame_twist(t[:-1], d[:-1], t[1:], d[1:])

@@ -1,0 +1,180 @@
+"""Initial guesses, in nondimensional units, as ``EdgeState``.
+
+The default is a smooth, non-singular start: a straight rod along the clamp tangent
+when an end is free or slides, and a circular arc of the rod's length through both
+supports (bulging to the left of the chord) when both ends are fixed — the straight
+start there is infeasible and its constraint Jacobian degenerate.  Twist is distributed
+linearly so that the winding number of the clamps (``turns``) is kept.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import geometry
+from .nlp import EdgeState
+from .scene import Clamp, Free, Scene
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def _perpendicular(v: np.ndarray) -> np.ndarray:
+    ref = np.array([0.0, 0.0, 1.0]) if abs(v[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    w = ref - np.dot(ref, v) * v
+    return w / np.linalg.norm(w)
+
+
+def _arc_half_angle(ratio: float) -> float:
+    """φ in (0, π] with sin φ / φ = ratio (chord / arc length)."""
+    if ratio <= 1e-12:
+        return math.pi
+    return brentq(lambda p: math.sin(p) / p - ratio, 1e-12, math.pi)
+
+
+def _default_curve(scene: Scene, N: int) -> np.ndarray:
+    """Nodes (N+1, 3) of the default initial curve, in units of L."""
+    L = scene.rod.length
+    a, b = scene.start, scene.end
+    s = np.linspace(0.0, 1.0, N + 1)
+    fixed_a = not isinstance(a, Free)
+    fixed_b = not isinstance(b, Free)
+    if fixed_a and fixed_b and a.slide is None and b.slide is None:
+        pa, pb = np.asarray(a.position) / L, np.asarray(b.position) / L
+        chord = pb - pa
+        d = float(np.linalg.norm(chord))
+        c = _unit(chord) if d > 1e-12 else (np.asarray(a.tangent) if isinstance(a, Clamp)
+                                             else np.array([1.0, 0.0, 0.0]))
+        t0 = np.asarray(a.tangent) if isinstance(a, Clamp) else None
+        n = np.cross(c, t0) if t0 is not None else np.zeros(3)
+        if np.linalg.norm(n) < 1e-6:
+            n = np.array([0.0, 0.0, 1.0]) if abs(c[2]) < 0.9 else _perpendicular(c)
+        n = n - np.dot(n, c) * c
+        n = _unit(n) if np.linalg.norm(n) > 1e-9 else _perpendicular(c)
+        w = np.cross(n, c)  # bulge to the left of the chord
+        phi = _arc_half_angle(d)
+        ang = phi * (1.0 - 2.0 * s)  # tangent angle against the chord
+        if phi < 1e-9:
+            return pa + np.outer(s, chord)
+        R = 1.0 / (2.0 * phi)
+        # integrate the tangent (cos ang, sin ang) in the (c, w) basis exactly
+        xc = R * (np.sin(phi) - np.sin(ang))
+        yw = R * (np.cos(ang) - np.cos(phi))
+        return pa + np.outer(xc, c) + np.outer(yw, w)
+    if fixed_a:
+        t = np.asarray(a.tangent) if isinstance(a, Clamp) else _line_direction(scene)
+        return np.asarray(a.position) / L + np.outer(s, t)
+    t = np.asarray(b.tangent) if isinstance(b, Clamp) else _line_direction(scene)
+    return np.asarray(b.position) / L - np.outer(1.0 - s, t)
+
+
+def _line_direction(scene: Scene) -> np.ndarray:
+    """Direction for a straight guess from a pin: towards the other support, else +x."""
+    a, b = scene.start, scene.end
+    if not isinstance(a, Free) and not isinstance(b, Free):
+        d = np.asarray(b.position) - np.asarray(a.position)
+        if np.linalg.norm(d) > 1e-12:
+            return _unit(d)
+    if isinstance(b, Clamp):
+        return np.asarray(b.tangent)
+    return np.array([1.0, 0.0, 0.0])
+
+
+def _twist_directors(scene: Scene, X: np.ndarray) -> np.ndarray:
+    """Directors d2 (N, 3) on curve ``X``: Bishop frame from the start clamp's normal,
+    rotated by a linear angle that meets the end clamp's frame with its winding."""
+    a, b = scene.start, scene.end
+    frames = geometry.bishop_frames(X, a.normal if isinstance(a, Clamp) else None)
+    N = len(frames)
+    turns_a = a.turns if isinstance(a, Clamp) else 0.0
+    total = 0.0
+    if isinstance(b, Clamp):
+        bn = np.asarray(b.normal)
+        tN, b2, b3 = frames[-1, :, 0], frames[-1, :, 1], frames[-1, :, 2]
+        v = bn - np.dot(bn, tN) * tN
+        alpha0 = math.atan2(float(np.dot(v, b3)), float(np.dot(v, b2)))
+        total = alpha0 + 2.0 * math.pi * (b.turns - turns_a)
+    s_mid = (np.arange(N) + 0.5) / N
+    phi = 2.0 * math.pi * turns_a + total * s_mid
+    return (np.cos(phi)[:, None] * frames[:, :, 1] + np.sin(phi)[:, None] * frames[:, :, 2])
+
+
+def _sigma(scene: Scene, X: np.ndarray) -> np.ndarray:
+    L = scene.rod.length
+    out = np.zeros(2)
+    for k, (sup, x) in enumerate(((scene.start, X[0]), (scene.end, X[-1]))):
+        if not isinstance(sup, Free) and sup.slide is not None:
+            out[k] = float(np.dot(x - np.asarray(sup.position) / L, np.asarray(sup.slide)))
+    return out
+
+
+def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = None,
+                     equal: bool = True) -> EdgeState:
+    """An ``EdgeState`` from nodes ``X`` (N+1, 3) in units of L."""
+    N = len(X) - 1
+    dirs = geometry.tangents(X)
+    r = np.full(N, 1.0 / N) if equal else geometry.lengths(X)
+    theta = np.unwrap(np.arctan2(dirs[:, 1], dirs[:, 0]))
+    if isinstance(scene.start, Clamp):
+        a0 = math.atan2(scene.start.tangent[1], scene.start.tangent[0])
+        theta += 2.0 * math.pi * round((a0 - theta[0]) / (2.0 * math.pi))
+    if d2 is None:
+        d2 = _twist_directors(scene, X)
+    return EdgeState(dirs=dirs, d2=d2, r=r, x0=X[0].copy(), sigma=_sigma(scene, X), theta=theta)
+
+
+def initial_state(scene: Scene, N: int, initial=None, equal: bool = True) -> EdgeState:
+    """The initial configuration for ``solve``.
+
+    Parameters
+    ----------
+    scene : Scene
+    N : int
+    initial : None, callable, (M+1, 3) array or Result
+        ``None``: the default curve; a callable ``s -> (len(s), 3)`` positions at arc
+        lengths ``s`` (physical units); an array of nodes (resampled at equal arc
+        length); or a ``Result`` (its nodes and frames, resampled if N differs).
+    """
+    L = scene.rod.length
+    s = np.linspace(0.0, L, N + 1)
+    d2 = None
+    if initial is None:
+        X = _default_curve(scene, N)
+    elif callable(initial):
+        X = np.asarray(initial(s), dtype=float).reshape(N + 1, -1) / L
+    else:
+        from .result import Result
+        if isinstance(initial, Result):
+            P, F = initial.positions, initial.frames
+            if len(P) == N + 1:
+                X, d2 = P / L, F[:, :, 1].copy()
+            else:
+                X = _resample(P, s) / L
+        else:
+            P = np.asarray(initial, dtype=float)
+            if P.ndim != 2 or P.shape[1] not in (2, 3) or len(P) < 2 or not np.all(np.isfinite(P)):
+                raise ValueError(f"initial must be an (M+1, 3) array of finite node positions, "
+                                 f"a callable s -> positions, or a Result; got shape {P.shape}")
+            X = _resample(P, s) / L
+    if X.shape[1] == 2:
+        X = np.column_stack([X, np.zeros(len(X))])
+    if not np.all(np.isfinite(X)):
+        raise ValueError("initial guess produced non-finite positions")
+    if np.any(geometry.lengths(X) <= 0):
+        raise ValueError("initial guess has coincident consecutive nodes")
+    return state_from_curve(scene, X, d2, equal)
+
+
+def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Resample the polyline ``P`` at arc lengths ``s`` (scaled to its own length)."""
+    if P.shape[1] == 2:
+        P = np.column_stack([P, np.zeros(len(P))])
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    u = s / s[-1] * cum[-1]
+    return np.column_stack([np.interp(u, cum, P[:, k]) for k in range(3)])

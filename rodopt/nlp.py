@@ -1,0 +1,314 @@
+"""The equilibrium NLP in CasADi, built once per ``Structure`` and reused for new numbers.
+
+Variables are edge directions (tangent angles in the planar model; unit tangents, and
+unit directors ``d2`` in the framed model), edge lengths in the free-edge modes, and a
+few scalars (slide coordinates, a free start point, penalty slacks).  Positions are
+``x_i = x_0 + Σ_{j≤i} r_j t_j``: they enter only the support rows and the (linear) work
+of dead loads, so the Hessian of the Lagrangian is banded and the constraint Jacobian is
+banded plus a few dense rows — one IPOPT iteration costs O(N).
+
+Every numeric scene datum is an NLP parameter, so a second solve with the same structure
+reuses the solver, and reactions come out exactly as ``∂L/∂p`` (envelope theorem: the
+derivative of the optimal energy with respect to a support's position is the force the
+support exerts; with respect to a rotation of its frame, the moment).
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Optional
+
+import casadi as ca
+import numpy as np
+
+from . import energy as en
+from . import geometry
+from .model import PARAM_ORDER, PARAM_SIZES, Structure, param_slices
+
+_CACHE: "OrderedDict[tuple, RodNLP]" = OrderedDict()
+_CACHE_SIZE = 16
+
+
+@dataclass
+class EdgeState:
+    """A configuration in nondimensional units (lengths / L).
+
+    Attributes
+    ----------
+    dirs : (N, 3) array
+        Unit edge tangents.
+    d2 : (N, 3) array or None
+        Unit directors perpendicular to ``dirs`` (framed model).
+    r : (N,) array
+        Edge lengths.
+    x0 : (3,) array
+        First node.
+    sigma : (2,) array
+        Slide coordinates of the start and end supports.
+    theta : (N,) array or None
+        Continuous tangent angles (planar model).
+    """
+
+    dirs: np.ndarray
+    d2: Optional[np.ndarray]
+    r: np.ndarray
+    x0: np.ndarray
+    sigma: np.ndarray
+    theta: Optional[np.ndarray] = None
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Nodes, shape (N+1, 3)."""
+        return np.vstack([self.x0, self.x0 + np.cumsum(self.r[:, None] * self.dirs, axis=0)])
+
+
+def get_nlp(st: Structure, ipopt: dict) -> tuple["RodNLP", bool]:
+    """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached)."""
+    key = (st, tuple(sorted(ipopt.items())))
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key], True
+    nlp = RodNLP(st, ipopt)
+    _CACHE[key] = nlp
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return nlp, False
+
+
+def clear_cache() -> None:
+    """Forget all built NLPs."""
+    _CACHE.clear()
+
+
+class RodNLP:
+    """The symbolic NLP of one structure and its IPOPT solver.
+
+    Parameters
+    ----------
+    st : Structure
+    ipopt : dict
+        IPOPT options (without the ``ipopt.`` prefix).
+    """
+
+    def __init__(self, st: Structure, ipopt: dict) -> None:
+        self.st = st
+        N, h = st.N, 1.0 / st.N
+        pslc = param_slices()
+        self.p = p = ca.SX.sym("p", sum(PARAM_SIZES.values()))
+        P = {name: p[pslc[name]] for name in PARAM_ORDER}
+        self._vars: list[tuple[str, ca.SX, np.ndarray, np.ndarray]] = []
+        lo, hi = st.free_range
+        nf = hi - lo
+        fixed_a, fixed_b = st.fixed_edges
+        planar = st.model == "planar"
+
+        # --- edge directions -------------------------------------------------------
+        if planar:
+            th = self._var("theta", nf)
+            theta = ca.vertcat(*([P["angle_s"]] if fixed_a else []), th,
+                               *([P["angle_e"]] if fixed_b else [])).T  # 1×N
+            T = ca.vertcat(ca.cos(theta), ca.sin(theta))  # 2×N
+            cos_int = ca.cos(theta[:, 1:] - theta[:, :-1])
+            self.theta = theta
+        else:
+            Tf = self._var("tangent", 3 * nf).reshape((3, nf))
+            T = ca.horzcat(*([P["tan_s"]] if fixed_a else []), Tf, *([P["tan_e"]] if fixed_b else []))
+            cos_int = ca.sum1(T[:, :-1] * T[:, 1:])
+        if st.model == "framed":
+            Df = self._var("director", 3 * nf).reshape((3, nf))
+            D = ca.horzcat(*([P["nor_s"]] if fixed_a else []), Df, *([P["nor_e"]] if fixed_b else []))
+
+        # --- edge lengths ----------------------------------------------------------
+        free_len = st.length_mode != "equal"
+        if free_len:
+            upper = st.mesh_bound * h if st.length_mode == "total" else np.inf
+            r = self._var("length", N, 1e-3 * h, upper).T  # 1×N
+        else:
+            r = ca.DM.ones(1, N) * h
+        lam = self._var("lambda", 1, 1e-3, np.inf) if st.length_mode == "penalty" else 1.0
+
+        # --- ends -----------------------------------------------------------------
+        sig_s = self._var("sigma_s", 1) if st.start_slide else 0.0
+        sig_e = self._var("sigma_e", 1) if st.end_slide else 0.0
+        dim = st.dim
+        if st.start == "free":
+            x0 = self._var("x0", dim)
+        else:
+            x0 = P["pos_s"][:dim] + sig_s * P["slide_s"][:dim]
+        xN = x0 + ca.sum2(ca.repmat(r, dim, 1) * T[:dim, :])
+
+        # --- elastic energy (units B/L) ---------------------------------------------
+        bend = ca.sum2(en.bend_node(cos_int, r[:, :-1], r[:, 1:], st.variant))
+        tw_terms = []
+        for tag, at_start in (("s", True), ("e", False)):
+            kind, form = (st.start, st.start_form) if at_start else (st.end, st.end_form)
+            if kind != "clamp" or form != "node":
+                continue
+            k = 0 if at_start else N - 1
+            if planar:
+                c = ca.cos(theta[:, k] - P[f"angle_{tag}"])
+            else:
+                c = ca.dot(T[:, k], P[f"tan_{tag}"])
+            bend += en.bend_half_cell(c, r[:, k], st.variant)
+            if st.model == "framed":
+                if at_start:
+                    m = geometry.frame_twist(P["tan_s"], P["nor_s"], T[:, 0], D[:, 0])
+                else:
+                    m = geometry.frame_twist(T[:, -1], D[:, -1], P["tan_e"], P["nor_e"])
+                tw_terms.append(en.twist_half_cell(m, r[:, k]))
+        E_bend = 0.5 * lam**3 * bend
+        if st.model == "framed":
+            ta, da, tb, db = (ca.SX.sym(n, 3) for n in ("ta", "da", "tb", "db"))
+            twf = ca.Function("twist", [ta, da, tb, db], [geometry.frame_twist(ta, da, tb, db)])
+            m_int = twf.map(N - 1)(T[:, :-1], D[:, :-1], T[:, 1:], D[:, 1:])
+            tw = ca.sum2(en.twist_node(m_int, r[:, :-1], r[:, 1:])) + sum(tw_terms)
+            E_twist = 0.5 * P["twist_ratio"] * lam * tw
+        else:
+            E_twist = ca.SX(0)
+
+        # --- work of dead loads -------------------------------------------------------
+        W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
+        if planar and st.end == "free":
+            W += P["moment_e"] * theta[:, -1]
+        g, lbg, ubg = [], [], []
+        if st.distributed:
+            q = P["load"][:dim]
+            if free_len:
+                # Q_j = Σ_{i>=j} w_i (trapezoid weights): local recursion keeps the Hessian banded
+                Q = self._var("load_weight", N).T
+                g += [Q[:, -1] - 0.5 * r[:, -1],
+                      (Q[:, :-1] - Q[:, 1:] - 0.5 * (r[:, :-1] + r[:, 1:])).T]
+                lbg += [0.0] * N
+                ubg += [0.0] * N
+                W += ca.dot(q, (Q[:, 0] + 0.5 * r[:, 0]) * x0
+                            + ca.sum2(ca.repmat(Q * r, dim, 1) * T[:dim, :]))
+            else:
+                w = ca.DM(1.0 - (np.arange(1, N + 1) - 0.5) * h).T  # Σ_{i>=j} w_i, 1×N
+                W += ca.dot(q, x0 + ca.sum2(ca.repmat(h * w, dim, 1) * T[:dim, :]))
+
+        f = E_bend + E_twist - W
+
+        # --- constraints ------------------------------------------------------------
+        if not planar:
+            g.append(ca.sum1(Tf * Tf).T - 1.0)
+            lbg += [0.0] * nf
+            ubg += [0.0] * nf
+        if st.model == "framed":
+            g += [ca.sum1(Df * Df).T - 1.0, ca.sum1(Tf * Df).T]
+            lbg += [0.0] * (2 * nf)
+            ubg += [0.0] * (2 * nf)
+        if st.end != "free":
+            g.append(xN - (P["pos_e"][:dim] + sig_e * P["slide_e"][:dim]))
+            lbg += [0.0] * dim
+            ubg += [0.0] * dim
+        if st.length_mode == "total":
+            g.append(ca.sum2(r) - 1.0)
+            lbg.append(0.0)
+            ubg.append(0.0)
+        elif st.length_mode == "penalty":
+            alpha, beta = st.penalty
+            s = self._var("slack_len", 1, 0.0, np.inf)
+            mx = self._var("slack_max", 1, 0.0, np.inf)
+            g += [lam - ca.sum2(r), lam - 1.0 - s, 1.0 - lam - s, (r - mx).T]
+            lbg += [0.0, -np.inf, -np.inf] + [-np.inf] * N
+            ubg += [0.0, 0.0, 0.0] + [0.0] * N
+            f += 0.5 * (N**alpha * s + N**beta * mx)
+
+        self.x = ca.vertcat(*[v[1] for v in self._vars])
+        self.g = ca.vertcat(*g) if g else ca.SX(0, 1)
+        self.f = f
+        self.lbx = np.concatenate([v[2] for v in self._vars])
+        self.ubx = np.concatenate([v[3] for v in self._vars])
+        self.lbg, self.ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+        self.slices = {}
+        k = 0
+        for name, sym, _, _ in self._vars:
+            self.slices[name] = slice(k, k + sym.numel())
+            k += sym.numel()
+        self.n_var, self.n_con = self.x.numel(), self.g.numel()
+        opts = {"ipopt": dict(ipopt), "print_time": False}
+        self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
+        self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
+        lam_g = ca.SX.sym("lam_g", self.n_con)
+        lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
+        self.dL_dp = ca.Function("dL_dp", [self.x, p, lam_g], [ca.gradient(lagr, p)])
+        self._lam_g_sym, self._lagr = lam_g, lagr
+
+    def _var(self, name: str, n: int, lb: float = -np.inf, ub: float = np.inf) -> ca.SX:
+        sym = ca.SX.sym(name, n)
+        self._vars.append((name, sym, np.full(n, lb), np.full(n, ub)))
+        return sym
+
+    # --- packing ----------------------------------------------------------------
+    def pack(self, s: EdgeState) -> np.ndarray:
+        """The NLP vector of a configuration (projected onto the bounds)."""
+        st, x = self.st, np.zeros(self.n_var)
+        lo, hi = st.free_range
+        sl = self.slices
+        if st.model == "planar":
+            x[sl["theta"]] = s.theta[lo:hi]
+        else:
+            x[sl["tangent"]] = s.dirs[lo:hi].reshape(-1)
+        if "director" in sl:
+            x[sl["director"]] = s.d2[lo:hi].reshape(-1)
+        if "length" in sl:
+            x[sl["length"]] = s.r
+        if "lambda" in sl:
+            x[sl["lambda"]] = s.r.sum()
+            x[sl["slack_len"]] = abs(s.r.sum() - 1.0)
+            x[sl["slack_max"]] = s.r.max()
+        if "load_weight" in sl:
+            w = np.concatenate([0.5 * (s.r[:-1] + s.r[1:]), [0.5 * s.r[-1]]])
+            x[sl["load_weight"]] = np.cumsum(w[::-1])[::-1]
+        if "sigma_s" in sl:
+            x[sl["sigma_s"]] = s.sigma[0]
+        if "sigma_e" in sl:
+            x[sl["sigma_e"]] = s.sigma[1]
+        if "x0" in sl:
+            x[sl["x0"]] = s.x0[: st.dim]
+        return np.clip(x, self.lbx, self.ubx)
+
+    def unpack(self, x: np.ndarray, p: np.ndarray) -> EdgeState:
+        """The configuration of an NLP vector ``x`` under parameters ``p``."""
+        st, sl, N = self.st, self.slices, self.st.N
+        lo, hi = st.free_range
+        ps = param_slices()
+        theta = None
+        if st.model == "planar":
+            theta = np.empty(N)
+            theta[lo:hi] = x[sl["theta"]]
+            if lo:
+                theta[0] = p[ps["angle_s"]][0]
+            if hi < N:
+                theta[-1] = p[ps["angle_e"]][0]
+            dirs = np.column_stack([np.cos(theta), np.sin(theta), np.zeros(N)])
+        else:
+            dirs = np.empty((N, 3))
+            dirs[lo:hi] = x[sl["tangent"]].reshape(-1, 3)
+            if lo:
+                dirs[0] = p[ps["tan_s"]]
+            if hi < N:
+                dirs[-1] = p[ps["tan_e"]]
+        d2 = None
+        if "director" in sl:
+            d2 = np.empty((N, 3))
+            d2[lo:hi] = x[sl["director"]].reshape(-1, 3)
+            if lo:
+                d2[0] = p[ps["nor_s"]]
+            if hi < N:
+                d2[-1] = p[ps["nor_e"]]
+        r = x[sl["length"]] if "length" in sl else np.full(N, 1.0 / N)
+        sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
+                          x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
+        x0 = np.asarray(self.parts(x, p)[3]).reshape(-1)
+        x0 = np.append(x0, 0.0) if len(x0) == 2 else x0
+        return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)
+
+    def lagrangian_hessian(self) -> ca.Function:
+        """``(x, p, lam_g) -> (∇²ₓL, ∇ₓg)`` as sparse matrices (built on first use)."""
+        if not hasattr(self, "_hess"):
+            H = ca.hessian(self._lagr, self.x)[0]
+            J = ca.jacobian(self.g, self.x)
+            self._hess = ca.Function("hess", [self.x, self.p, self._lam_g_sym], [H, J])
+        return self._hess
+

@@ -1,0 +1,289 @@
+"""Scenes: a rod, its two end supports and the loads on it, as frozen dataclasses of
+physical data only (no CasADi objects).  Everything is validated on construction and a
+bad value raises ``ValueError`` naming the field.
+
+Units are whatever consistent system the user chooses (SI is typical): lengths in m,
+bending stiffness ``B = EI`` in N m², twist stiffness ``C = GJ`` in N m², forces in N,
+moments in N m, distributed loads in N/m.  rodopt nondimensionalises internally by
+``L`` and ``B``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Tuple, Union
+
+import numpy as np
+
+from ._validate import choice, finite_scalar, vector3
+
+Vec3 = Tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Rod:
+    """An inextensible, unshearable rod with an isotropic cross-section.
+
+    Parameters
+    ----------
+    length : float
+        Rest length ``L`` (> 0), e.g. in m.
+    bending : float
+        Bending stiffness ``B = EI`` (> 0), e.g. in N m².
+    twisting : float
+        Twist stiffness ``C = GJ`` (> 0), e.g. in N m².  Only used by scenes that
+        carry twist.
+    """
+
+    length: float = 1.0
+    bending: float = 1.0
+    twisting: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", finite_scalar("Rod.length", self.length, positive=True))
+        object.__setattr__(self, "bending", finite_scalar("Rod.bending", self.bending, positive=True))
+        object.__setattr__(self, "twisting", finite_scalar("Rod.twisting", self.twisting, positive=True))
+
+    @classmethod
+    def circular(cls, length: float, radius: float, youngs_modulus: float,
+                 poisson_ratio: float = 0.3) -> "Rod":
+        """A solid circular wire: ``B = E π r⁴/4``, ``C = G π r⁴/2`` with ``G = E/(2(1+ν))``.
+
+        Parameters
+        ----------
+        length, radius : float
+            In m.
+        youngs_modulus : float
+            ``E`` in Pa.
+        poisson_ratio : float
+            ``ν`` in (-1, 0.5].
+        """
+        r = finite_scalar("radius", radius, positive=True)
+        e = finite_scalar("youngs_modulus", youngs_modulus, positive=True)
+        nu = finite_scalar("poisson_ratio", poisson_ratio)
+        if not -1.0 < nu <= 0.5:
+            raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
+        inertia = math.pi * r**4 / 4.0
+        return cls(length=length, bending=e * inertia, twisting=e / (2.0 * (1.0 + nu)) * 2.0 * inertia)
+
+
+def _default_normal(t: np.ndarray) -> np.ndarray:
+    """+z projected perpendicular to ``t`` (or +x if ``t`` is along z)."""
+    ref = np.array([0.0, 0.0, 1.0]) if abs(t[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    n = ref - np.dot(ref, t) * t
+    return n / np.linalg.norm(n)
+
+
+def _slide(name: str, slide) -> Optional[Vec3]:
+    return None if slide is None else vector3(name, slide, unit=True)
+
+
+@dataclass(frozen=True)
+class Clamp:
+    """A clamped end: position, tangent and material frame prescribed.
+
+    Parameters
+    ----------
+    position : (3,) float
+        End point, in length units.
+    tangent : (3,) float
+        Direction of the rod at the end, pointing *into* the rod at the start and
+        *out of* it at the end (i.e. always along increasing arc length).
+    normal : (3,) float, optional
+        Material director ``d2`` at the end, perpendicular to ``tangent``.  Default: +z
+        made perpendicular to the tangent (so planar scenes in the xy-plane need none).
+    turns : float
+        Extra rotation of the end frame about the tangent, in turns (may exceed one:
+        the winding number is kept when the twist is distributed along the rod).
+    slide : (3,) float, optional
+        If given, the end is free to slide along this direction (the frame stays
+        prescribed).
+    force : (3,) float
+        Dead force applied at the end (meaningful along ``slide``), in force units.
+    form : {"node", "edge"}
+        ``"node"``: the clamp acts at the node through a ghost tangent with a half-cell
+        bending term (second order, default).  ``"edge"``: the paper's discrete clamp,
+        the end edge is fixed along ``tangent`` (first order).
+    """
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+    tangent: Vec3 = (1.0, 0.0, 0.0)
+    normal: Optional[Vec3] = None
+    turns: float = 0.0
+    slide: Optional[Vec3] = None
+    force: Vec3 = (0.0, 0.0, 0.0)
+    form: str = "node"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "position", vector3("Clamp.position", self.position))
+        t = np.array(vector3("Clamp.tangent", self.tangent, unit=True))
+        set_(self, "tangent", tuple(float(v) for v in t))
+        if self.normal is None:
+            n = _default_normal(t)
+        else:
+            n = np.array(vector3("Clamp.normal", self.normal, unit=True))
+            cos = float(np.dot(n, t))
+            if abs(cos) > 1e-8:
+                raise ValueError(
+                    f"Clamp.normal must be perpendicular to Clamp.tangent; |normal·tangent| = "
+                    f"{abs(cos):.3g} (expected < 1e-8)")
+            n = n - cos * t
+            n /= np.linalg.norm(n)
+        set_(self, "normal", tuple(float(v) for v in n))
+        set_(self, "turns", finite_scalar("Clamp.turns", self.turns))
+        set_(self, "slide", _slide("Clamp.slide", self.slide))
+        set_(self, "force", vector3("Clamp.force", self.force))
+        set_(self, "form", choice("Clamp.form", self.form, ("node", "edge")))
+
+
+@dataclass(frozen=True)
+class Pin:
+    """A pinned end: position prescribed, frame free (ball joint).
+
+    Parameters
+    ----------
+    position : (3,) float
+        End point, in length units.
+    slide : (3,) float, optional
+        If given, the end is free to slide along this direction.
+    force : (3,) float
+        Dead force applied at the end, in force units.
+    """
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+    slide: Optional[Vec3] = None
+    force: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", vector3("Pin.position", self.position))
+        object.__setattr__(self, "slide", _slide("Pin.slide", self.slide))
+        object.__setattr__(self, "force", vector3("Pin.force", self.force))
+
+
+@dataclass(frozen=True)
+class Free:
+    """A free end, optionally loaded.
+
+    Parameters
+    ----------
+    force : (3,) float
+        Dead force at the end, in force units.
+    moment : float
+        End moment about +z (planar scenes in the xy-plane only), in force × length.
+        Its work is ``moment · θ_end`` with the tangent angle ``θ_end`` tracked
+        continuously, so ``2πB/L`` rolls a cantilever into a full ring.
+    """
+
+    force: Vec3 = (0.0, 0.0, 0.0)
+    moment: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force", vector3("Free.force", self.force))
+        object.__setattr__(self, "moment", finite_scalar("Free.moment", self.moment))
+
+
+@dataclass(frozen=True)
+class UniformLoad:
+    """A dead load per unit length (gravity-like), in force / length.
+
+    Parameters
+    ----------
+    force_per_length : (3,) float
+        The load vector ``q``; its work is ``∫ q·u(s) ds``.
+    """
+
+    force_per_length: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force_per_length",
+                           vector3("UniformLoad.force_per_length", self.force_per_length))
+
+
+Support = Union[Clamp, Pin, Free]
+
+
+def _fixes_position(s: Support) -> bool:
+    return isinstance(s, (Clamp, Pin))
+
+
+def _line_distance(p: np.ndarray, q: np.ndarray, d: Optional[np.ndarray]) -> float:
+    """Distance from point ``p`` to the line ``q + σ d`` (to ``q`` if ``d`` is None)."""
+    v = p - q
+    if d is not None:
+        v = v - np.dot(v, d) * d
+    return float(np.linalg.norm(v))
+
+
+def _lines_distance(p, dp, q, dq) -> float:
+    """Distance between the lines ``p + σ dp`` and ``q + τ dq``."""
+    if dp is None:
+        return _line_distance(p, q, dq)
+    if dq is None:
+        return _line_distance(q, p, dp)
+    n = np.cross(dp, dq)
+    if np.linalg.norm(n) < 1e-12:
+        return _line_distance(p, q, dq)
+    return float(abs(np.dot(p - q, n)) / np.linalg.norm(n))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A rod between two supports under loads.
+
+    Parameters
+    ----------
+    rod : Rod
+    start, end : Clamp | Pin | Free
+        The supports at arc length 0 and ``L``.
+    loads : tuple of UniformLoad
+        Distributed loads.
+    """
+
+    rod: Rod
+    start: Support = field(default_factory=Clamp)
+    end: Support = field(default_factory=Free)
+    loads: Tuple[UniformLoad, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.rod, Rod):
+            raise ValueError(f"Scene.rod must be a rodopt.Rod, got {type(self.rod).__name__}")
+        for name in ("start", "end"):
+            s = getattr(self, name)
+            if not isinstance(s, (Clamp, Pin, Free)):
+                raise ValueError(f"Scene.{name} must be a rodopt.Clamp, Pin or Free, "
+                                 f"got {type(s).__name__}")
+        loads = tuple(self.loads) if isinstance(self.loads, (list, tuple)) else (self.loads,)
+        for q in loads:
+            if not isinstance(q, UniformLoad):
+                raise ValueError(f"Scene.loads must contain rodopt.UniformLoad, got {type(q).__name__}")
+        object.__setattr__(self, "loads", loads)
+        self._check_supports()
+
+    def _check_supports(self) -> None:
+        a, b, L = self.start, self.end, self.rod.length
+        if not (_fixes_position(a) or _fixes_position(b)):
+            raise ValueError("Scene.start and Scene.end are both Free: at least one end must be "
+                             "a Clamp or a Pin (otherwise the rod floats away)")
+        if not (_fixes_position(a) and _fixes_position(b)):
+            return
+        pa, pb = np.array(a.position), np.array(b.position)
+        da = None if a.slide is None else np.array(a.slide)
+        db = None if b.slide is None else np.array(b.slide)
+        if da is not None and db is not None and np.linalg.norm(np.cross(da, db)) < 1e-12:
+            raise ValueError("Scene.start.slide and Scene.end.slide are parallel: the rod can "
+                             "translate along them freely; fix one of the ends")
+        gap = _lines_distance(pa, da, pb, db)
+        if gap > L * (1.0 + 1e-12):
+            raise ValueError(f"infeasible scene: the supports are {gap:.6g} apart but the rod length "
+                             f"is {L:.6g} (Scene.start/Scene.end positions)")
+        if da is None and db is None and gap > L * (1.0 - 1e-12):
+            raise ValueError(f"degenerate scene: the supports are exactly the rod length ({L:.6g}) apart, "
+                             "so the only feasible shape is a straight taut rod; let one end slide "
+                             "(slide=...) to load it axially")
+
+    @property
+    def is_planar_xy(self) -> bool:
+        """True if all data lie in the xy-plane and no twist is imposed (see ``model``)."""
+        from .model import classify
+        return classify(self) == "planar"

@@ -1,0 +1,269 @@
+"""``solve(scene, N)``: build (or reuse) the NLP of the scene's structure, run IPOPT, and
+return one ``Result`` in the scene's physical units."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Optional
+
+import numpy as np
+
+from . import status as st_
+from ._validate import choice, finite_scalar
+from .energy import VARIANTS
+from .geometry import bishop_frames
+from .guess import initial_state
+from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, param_slices, \
+    scaled_parameters
+from .nlp import get_nlp
+from .result import Reaction, Result, Stats
+from .scene import Clamp, Free, Pin, Scene
+
+#: constraint violation (units of L) above which a point is never reported as a success
+FEASIBILITY_TOL = 1e-7
+
+
+def _kind(s) -> str:
+    return "clamp" if isinstance(s, Clamp) else "pin" if isinstance(s, Pin) else "free"
+
+
+def structure_of(scene: Scene, N: int, *, length_mode: str = "equal", variant: str = "sin",
+                 clamp: Optional[str] = None, model: Optional[str] = None,
+                 mesh_bound: float = 2.0, penalty: tuple = (1.0, 0.5)) -> Structure:
+    """The NLP structure of ``scene`` at resolution ``N`` (validates the options)."""
+    if isinstance(N, bool) or not isinstance(N, (int, np.integer)):
+        raise ValueError(f"N must be an integer number of edges, got {N!r}")
+    choice("length_mode", length_mode, LENGTH_MODES)
+    choice("variant", variant, VARIANTS)
+    if clamp is not None:
+        choice("clamp", clamp, ("node", "edge"))
+    auto = classify(scene)
+    if model is None:
+        model = auto
+    else:
+        choice("model", model, MODELS)
+        if MODELS.index(model) < MODELS.index(auto):
+            raise ValueError(f"model={model!r} cannot represent this scene; it needs {auto!r} or richer")
+    mesh_bound = finite_scalar("mesh_bound", mesh_bound)
+    if length_mode == "total" and mesh_bound < 1.0:
+        raise ValueError(f"mesh_bound must be >= 1 (max r_i <= mesh_bound·L/N), got {mesh_bound}")
+    pen = ()
+    if length_mode == "penalty":
+        alpha, beta = (finite_scalar("penalty[0] (alpha)", penalty[0]),
+                       finite_scalar("penalty[1] (beta)", penalty[1]))
+        if not (0 < alpha < 2 and 0 < beta < 1):
+            raise ValueError(f"penalty=(alpha, beta) needs alpha in (0, 2) and beta in (0, 1), got {penalty}")
+        pen = (alpha, beta)
+    a, b = scene.start, scene.end
+
+    def form(s):
+        return (clamp or s.form) if isinstance(s, Clamp) else None
+
+    structure = Structure(
+        model=model, N=int(N), length_mode=length_mode, variant=variant,
+        start=_kind(a), end=_kind(b), start_form=form(a), end_form=form(b),
+        start_slide=not isinstance(a, Free) and a.slide is not None,
+        end_slide=not isinstance(b, Free) and b.slide is not None,
+        distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.loads),
+        mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen)
+    if N < structure.minimum_edges():
+        raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
+                         f"({structure.start}/{structure.end}, clamp forms "
+                         f"{structure.start_form}/{structure.end_form}), got {N}")
+    return structure
+
+
+def _ipopt_options(tol: float, max_iter: int, verbose: bool, extra: Optional[dict]) -> dict:
+    opts = {"tol": finite_scalar("tol", tol, positive=True),
+            "acceptable_tol": max(1e-6, tol), "max_iter": int(max_iter),
+            "print_level": 5 if verbose else 0, "sb": "yes"}
+    if int(max_iter) < 0:
+        raise ValueError(f"max_iter must be >= 0, got {max_iter}")
+    opts.update(extra or {})
+    return opts
+
+
+def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: str = "sin",
+          clamp: Optional[str] = None, model: Optional[str] = None, initial=None,
+          tol: float = 1e-10, max_iter: int = 500, verbose: bool = False,
+          ipopt: Optional[dict] = None, mesh_bound: float = 2.0,
+          penalty: tuple = (1.0, 0.5)) -> Result:
+    """Compute an equilibrium of ``scene`` with ``N`` edges.
+
+    Parameters
+    ----------
+    scene : Scene
+    N : int
+        Number of edges (the rod has N+1 nodes).
+    length_mode : {"equal", "total", "penalty"}
+        ``"equal"``: every edge has length L/N (hard); ``"total"``: ``Σ r_i = L`` with the
+        hard mesh bound ``r_i <= mesh_bound·L/N``; ``"penalty"``: the paper's soft penalty
+        ``N^α|λ−1| + N^β max r_i`` with ``penalty = (α, β)``.
+    variant : {"sin", "tan"}
+        The paper's bending term or Bergou et al.'s.
+    clamp : {"node", "edge"}, optional
+        Override the clamps' ``form`` (see ``Clamp``).
+    model : {"planar", "spatial", "framed"}, optional
+        Force a richer model than the scene needs (e.g. to compare formulations).
+    initial : None, callable, array or Result
+        Initial guess (see ``rodopt.guess.initial_state``); a Result of the same
+        structure warm-starts from its exact variables.
+    tol, max_iter : float, int
+        IPOPT's tolerance and iteration limit.
+    verbose : bool
+        Show IPOPT's log.
+    ipopt : dict, optional
+        Further IPOPT options.
+
+    Returns
+    -------
+    Result
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a rodopt.Scene, got {type(scene).__name__}")
+    st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
+                      model=model, mesh_bound=mesh_bound, penalty=penalty)
+    _check_edge_clamp_reach(scene, st)
+    t0 = time.perf_counter()
+    nlp, reused = get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt))
+    build = 0.0 if reused else time.perf_counter() - t0
+    p = flatten_parameters(scaled_parameters(scene))
+    warm = False
+    raw = getattr(initial, "_raw", None)
+    if raw and raw.get("structure") == st:
+        x0, warm = np.clip(raw["x"], nlp.lbx, nlp.ubx), True
+    else:
+        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal"))
+    t1 = time.perf_counter()
+    try:
+        sol = nlp.solver(x0=x0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        ipstats = nlp.solver.stats()
+        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
+    except KeyboardInterrupt:
+        raise
+    except RuntimeError as exc:  # IPOPT/CasADi error: report, never crash the session
+        ipstats = nlp.solver.stats()
+        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        sol = None
+    solve_s = time.perf_counter() - t1
+    x = np.full(nlp.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)
+    lam_g = np.zeros(nlp.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)
+    return _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
+
+
+def _check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
+    """With edge clamps the fixed edges shorten the free span: check it is reachable."""
+    fa, fb = st.fixed_edges
+    if not (fa or fb) or st.start == "free" or st.end == "free" or st.start_slide or st.end_slide:
+        return
+    L, h = scene.rod.length, scene.rod.length / st.N
+    pa, pb = np.asarray(scene.start.position), np.asarray(scene.end.position)
+    if fa:
+        pa = pa + h * np.asarray(scene.start.tangent)
+    if fb:
+        pb = pb - h * np.asarray(scene.end.tangent)
+    span = L - h * (fa + fb)
+    if np.linalg.norm(pb - pa) > span * (1 - 1e-12):
+        raise ValueError(f"infeasible scene at N={st.N}: with the paper's edge clamp the free "
+                         f"edges must span {np.linalg.norm(pb - pa):.6g} but have length {span:.6g}")
+
+
+def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm) -> Result:
+    L, B = scene.rod.length, scene.rod.bending
+    finite = bool(np.all(np.isfinite(x)))
+    viol = math.inf
+    if finite:
+        g = _g_eval(nlp, x, p)
+        viol = float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), initial=0.0))
+        viol = max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
+    if status.success and not finite:
+        status = st_.make("invalid_number", "the solution contains NaN", status.ipopt)
+    elif status.success and viol > FEASIBILITY_TOL:
+        status = st_.make("inaccurate", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
+                          status.ipopt)
+    N = st.N
+    if finite:
+        es = nlp.unpack(x, p)
+        parts = nlp.parts(x, p)
+        E_b, E_t, W = (float(parts[i]) for i in range(3))
+        X = es.positions * L
+        frames = _frames(scene, st, es, X)
+        dLdp = np.asarray(nlp.dL_dp(x, p, lam_g)).reshape(-1)
+        reactions = _reactions(scene, p, dLdp, B, L)
+        theta = None if es.theta is None else es.theta.copy()
+    else:
+        E_b = E_t = W = math.nan
+        X = np.full((N + 1, 3), np.nan)
+        frames = np.full((N, 3, 3), np.nan)
+        reactions, theta = {}, None
+    stats = Stats(iterations=int(ipstats.get("iter_count", 0)), build_seconds=build,
+                  solve_seconds=solve_s, variables=nlp.n_var, constraints=nlp.n_con,
+                  model=st.model, length_mode=st.length_mode, variant=st.variant,
+                  clamp="/".join(f for f in (st.start_form, st.end_form) if f) or "none",
+                  reused=reused, warm_start=warm, constraint_violation=viol,
+                  ipopt_status=status.ipopt)
+    scale = B / L
+    return Result(success=status.success, status=status.name, message=status.message,
+                  positions=X, frames=frames, energy=scale * (E_b + E_t - W),
+                  bending_energy=scale * E_b, twist_energy=scale * E_t, reactions=reactions,
+                  stats=stats, scene=scene, N=N, tangent_angles=theta,
+                  _raw={"structure": st, "x": x, "lam_g": lam_g, "p": p})
+
+
+def _g_eval(nlp, x, p) -> np.ndarray:
+    if nlp.n_con == 0:
+        return np.zeros(0)
+    if not hasattr(nlp, "_gfun"):
+        import casadi as ca
+        nlp._gfun = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
+    return np.asarray(nlp._gfun(x, p)).reshape(-1)
+
+
+def _frames(scene: Scene, st: Structure, es, X: np.ndarray) -> np.ndarray:
+    """Material frames (N, 3, 3) of the solution."""
+    t = es.dirs
+    if es.d2 is not None:
+        d2 = es.d2 - np.sum(es.d2 * t, axis=1)[:, None] * t
+        d2 /= np.linalg.norm(d2, axis=1)[:, None]
+        return np.stack([t, d2, np.cross(t, d2)], axis=2)
+    a, b = scene.start, scene.end
+    if st.model == "planar":
+        clamp = a if isinstance(a, Clamp) else b if isinstance(b, Clamp) else None
+        n = np.asarray(clamp.normal) if clamp is not None else np.array([0.0, 0.0, 1.0])
+        # a planar untwisted rod keeps d2 at the clamp's constant angle to the Bishop frame
+        # (b2 = +z, b3 = t × z)
+        z = np.array([0.0, 0.0, 1.0])
+        ang = 0.0
+        if clamp is not None:
+            ang = math.atan2(float(np.dot(n, np.cross(clamp.tangent, z))), float(n[2]))
+        b2 = np.tile(z, (len(t), 1))
+        d2 = math.cos(ang) * b2 + math.sin(ang) * np.cross(t, b2)
+        return np.stack([t, d2, np.cross(t, d2)], axis=2)
+    # spatial: Bishop frame, rotated to meet the (single) clamp's normal
+    fr = bishop_frames(X, a.normal if isinstance(a, Clamp) else None)
+    if isinstance(b, Clamp) and not isinstance(a, Clamp):
+        n = np.asarray(b.normal)
+        ang = math.atan2(float(np.dot(n, fr[-1, :, 2])), float(np.dot(n, fr[-1, :, 1])))
+        c, s = math.cos(ang), math.sin(ang)
+        d2 = c * fr[:, :, 1] + s * fr[:, :, 2]
+        fr = np.stack([fr[:, :, 0], d2, np.cross(fr[:, :, 0], d2)], axis=2)
+    return fr
+
+
+def _reactions(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float) -> dict:
+    """Force and moment of each support from ``∂L/∂p`` (see ``rodopt.nlp``)."""
+    ps = param_slices()
+    out = {}
+    for tag, name, sup in (("s", "start", scene.start), ("e", "end", scene.end)):
+        if isinstance(sup, Free):
+            continue
+        force = dLdp[ps[f"pos_{tag}"]] * (B / L**2)
+        moment = np.zeros(3)
+        if isinstance(sup, Clamp):
+            t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
+            m = np.cross(t, dLdp[ps[f"tan_{tag}"]]) + np.cross(n, dLdp[ps[f"nor_{tag}"]])
+            m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
+            moment = m * (B / L)
+        out[name] = Reaction(force=force, moment=moment)
+    return out

@@ -1,0 +1,73 @@
+"""IPOPT's return status mapped, in one place, to rodopt's own small set of statuses,
+each with a message that says what to try next."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: rodopt statuses; only ``converged`` is a success.
+STATUSES = ("converged", "inaccurate", "max_iter", "infeasible", "diverged", "failed",
+            "invalid_number", "interrupted", "time_limit", "error")
+
+_ADVICE = {
+    "converged": "converged: the KKT conditions hold to the requested tolerance",
+    "inaccurate": ("IPOPT stopped at its 'acceptable' level, not the requested tolerance: "
+                   "raise max_iter, loosen tol, or start from a nearby solution (initial=...)"),
+    "max_iter": ("maximum iterations reached: raise max_iter, or solve by continuation from a "
+                 "smaller load (rodopt.continuation) and pass the previous result as initial="),
+    "infeasible": ("IPOPT found the constraints locally infeasible: check that the supports can be "
+                   "reached by a rod of this length, or give a better initial guess (initial=...)"),
+    "diverged": ("the iterates diverged: the scene may have no equilibrium (e.g. an unbounded load "
+                 "direction); check the supports and loads"),
+    "failed": ("IPOPT could not make progress (restoration failed or the step became too small): "
+               "try another initial guess, a finer N, or continuation from an easier scene"),
+    "invalid_number": ("a NaN or Inf appeared in the energy or its derivatives — typically a 180° "
+                       "turn between adjacent edges (twist or tan² bending undefined): refine N or "
+                       "start from a smoother initial guess"),
+    "interrupted": "the solve was interrupted (Ctrl-C or a callback); nothing was lost but this solve",
+    "time_limit": "the time limit was reached: raise max_wall_time or reduce N",
+    "error": "IPOPT raised an internal error; see the message for details",
+}
+
+_IPOPT = {
+    "Solve_Succeeded": "converged",
+    "Solved_To_Acceptable_Level": "inaccurate",
+    "Feasible_Point_Found": "inaccurate",
+    "Maximum_Iterations_Exceeded": "max_iter",
+    "Infeasible_Problem_Detected": "infeasible",
+    "Not_Enough_Degrees_Of_Freedom": "infeasible",
+    "Diverging_Iterates": "diverged",
+    "Restoration_Failed": "failed",
+    "Search_Direction_Becomes_Too_Small": "failed",
+    "Error_In_Step_Computation": "failed",
+    "Invalid_Number_Detected": "invalid_number",
+    "User_Requested_Stop": "interrupted",
+    "Maximum_CpuTime_Exceeded": "time_limit",
+    "Maximum_WallTime_Exceeded": "time_limit",
+}
+
+
+@dataclass(frozen=True)
+class Status:
+    """A rodopt status: ``name`` is one of ``STATUSES``; ``success`` only for converged."""
+
+    name: str
+    message: str
+    ipopt: str
+
+    @property
+    def success(self) -> bool:
+        return self.name == "converged"
+
+
+def from_ipopt(return_status: str, detail: str = "") -> Status:
+    """Map IPOPT's ``return_status`` string to a ``Status``."""
+    name = _IPOPT.get(return_status, "error")
+    msg = _ADVICE[name] + (f" ({detail})" if detail else "") + f" [IPOPT: {return_status}]"
+    return Status(name, msg, return_status)
+
+
+def make(name: str, detail: str = "", ipopt: str = "") -> Status:
+    """A status decided by rodopt itself (e.g. a post-check that failed)."""
+    if name not in _ADVICE:
+        raise ValueError(f"unknown status {name!r}")
+    return Status(name, _ADVICE[name] + (f" ({detail})" if detail else ""), ipopt)
