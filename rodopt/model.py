@@ -86,6 +86,7 @@ class Structure:
     start_slide: bool
     end_slide: bool
     distributed: bool
+    end_moment: bool  # planar free end loaded by a moment: ghost tangent at the end node
     mesh_bound: float  # c in max r_i <= c L/N (free-edge modes)
     penalty: tuple  # (alpha, beta) in penalty mode, () otherwise
 

@@ -168,8 +168,14 @@ class RodNLP:
 
         # --- work of dead loads -------------------------------------------------------
         W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
-        if planar and st.end == "free":
-            W += P["moment_e"] * theta[:, -1]
+        if st.end_moment:
+            # a free end under a moment acts at the node: ghost tangent angle with a
+            # half-cell bending term (otherwise the last half edge is straight and the
+            # energy is only first order); the moment works on the ghost angle
+            th_end = self._var("theta_end", 1)
+            E_bend += 0.5 * lam**3 * en.bend_half_cell(ca.cos(th_end - theta[:, -1]), r[:, -1], st.variant)
+            W += P["moment_e"] * th_end
+            self.end_angle = th_end
         g, lbg, ubg = [], [], []
         if st.distributed:
             q = P["load"][:dim]
@@ -266,6 +272,8 @@ class RodNLP:
             x[sl["sigma_e"]] = s.sigma[1]
         if "x0" in sl:
             x[sl["x0"]] = s.x0[: st.dim]
+        if "theta_end" in sl:
+            x[sl["theta_end"]] = s.theta[-1]
         return np.clip(x, self.lbx, self.ubx)
 
     def unpack(self, x: np.ndarray, p: np.ndarray) -> EdgeState:

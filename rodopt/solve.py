@@ -66,6 +66,7 @@ def structure_of(scene: Scene, N: int, *, length_mode: str = "equal", variant: s
         start_slide=not isinstance(a, Free) and a.slide is not None,
         end_slide=not isinstance(b, Free) and b.slide is not None,
         distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.loads),
+        end_moment=isinstance(b, Free) and b.moment != 0.0,
         mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen)
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "

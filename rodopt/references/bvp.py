@@ -1,0 +1,294 @@
+"""Generic planar elastica by ``scipy.integrate.solve_bvp``, and by shooting.
+
+The Kirchhoff equations of an inextensible, unshearable planar rod (Audoly & Pomeau 2010,
+*Elasticity and Geometry*, ch. 3), with internal force ``n`` and moment ``m e_z`` the
+action of the material at ``s+`` on the material at ``s-``, a uniform dead load ``q``
+per length:
+
+    x' = cos theta,  y' = sin theta,  theta' = m / B,
+    m' = n_x sin theta - n_y cos theta      (m' + (u' x n)_z = 0),
+    n' = -q,
+
+augmented by ``U' = m^2 / 2B`` (bending energy) and ``X' = x, Y' = y`` (for the work of
+``q``), all integrated in units of ``L`` and ``B``. Each end is a :class:`Clamp`
+(position and angle), a :class:`Pin` (position, zero moment) or, at ``s = L``, a
+:class:`FreeEnd` (dead force and moment). The constant (or, with ``q``, linear) internal
+force is carried as two states, which is equivalent to solve_bvp parameters.
+
+:func:`solve_planar_bvp` collocates (solve_bvp, ``tol <= 1e-10``); :func:`shoot_planar` is
+the independent second method (``solve_ivp`` DOP853 at ``rtol = atol = 1e-12`` and
+``scipy.optimize.root`` on the three unknown start values).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.integrate import cumulative_trapezoid, solve_bvp, solve_ivp
+from scipy.optimize import root
+
+from ._results import Array, PlanarSolution, check_finite, check_positive, frozen, make_reactions
+
+__all__ = ["Clamp", "FreeEnd", "Pin", "shoot_planar", "solve_planar_bvp"]
+
+SOURCE = "Kirchhoff equations, planar (Audoly & Pomeau 2010, ch. 3); scipy solve_bvp / shooting"
+
+
+def _pair(name: str, v: ArrayLike) -> tuple[float, float]:
+    a = np.asarray(v, dtype=float).ravel()
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite planar vector of shape (2,), got {v!r}")
+    return float(a[0]), float(a[1])
+
+
+@dataclass(frozen=True)
+class Clamp:
+    """Clamped end: position (x, y) [m] and tangent angle [rad] (continuous, not mod 2 pi)."""
+
+    position: tuple[float, float] = (0.0, 0.0)
+    angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _pair("Clamp.position", self.position))
+        object.__setattr__(self, "angle", check_finite("Clamp.angle", self.angle))
+
+
+@dataclass(frozen=True)
+class Pin:
+    """Pinned end: position (x, y) [m], free rotation (zero moment)."""
+
+    position: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _pair("Pin.position", self.position))
+
+
+@dataclass(frozen=True)
+class FreeEnd:
+    """Free end at ``s = L`` loaded by a dead force [N] and a moment about +z [N m]."""
+
+    force: tuple[float, float] = (0.0, 0.0)
+    moment: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force", _pair("FreeEnd.force", self.force))
+        object.__setattr__(self, "moment", check_finite("FreeEnd.moment", self.moment))
+
+
+Support = Clamp | Pin | FreeEnd
+_KIND = {Clamp: "clamp", Pin: "pin", FreeEnd: "free"}
+
+
+class _Problem:
+    """The nondimensional problem (lengths / L, moments L / B, forces L^2 / B)."""
+
+    def __init__(self, start: Support, end: Support, L: float, B: float, q: ArrayLike):
+        if not isinstance(start, (Clamp, Pin)):
+            raise ValueError(f"start must be a Clamp or a Pin, got {start!r}")
+        if not isinstance(end, (Clamp, Pin, FreeEnd)):
+            raise ValueError(f"end must be a Clamp, a Pin or a FreeEnd, got {end!r}")
+        self.L, self.B = check_positive("L", L), check_positive("B", B)
+        self.start, self.end = start, end
+        self.q = np.array(_pair("q", q)) * L**3 / B
+        self.p0 = np.array(start.position) / L
+        self.scale = np.array([L, L, 1.0, B / L, B / L**2, B / L**2, B / L, L**2, L**2])
+        if isinstance(end, FreeEnd):
+            self.f_end = np.array(end.force) * L**2 / B
+            self.m_end = end.moment * L / B
+        else:
+            self.pL = np.array(end.position) / L
+
+    def rhs(self, s: Array, y: Array) -> Array:
+        c, sn = np.cos(y[2]), np.sin(y[2])
+        one = np.ones_like(y[0])
+        return np.array([c, sn, y[3], y[4] * sn - y[5] * c, -self.q[0] * one,
+                         -self.q[1] * one, 0.5 * y[3] ** 2, y[0], y[1]])
+
+    def jac(self, s: Array, y: Array) -> Array:
+        c, sn = np.cos(y[2]), np.sin(y[2])
+        J = np.zeros((9, 9) + np.shape(y[0]))
+        J[0, 2], J[1, 2], J[2, 3] = -sn, c, 1.0
+        J[3, 2], J[3, 4], J[3, 5] = y[4] * c + y[5] * sn, sn, -c
+        J[6, 3], J[7, 0], J[8, 1] = y[3], 1.0, 1.0
+        return J
+
+    def start_residual(self, ya: Array) -> list[float]:
+        last = ya[2] - self.start.angle if isinstance(self.start, Clamp) else ya[3]
+        return [ya[0] - self.p0[0], ya[1] - self.p0[1], last, ya[6], ya[7], ya[8]]
+
+    def end_residual(self, yb: Array) -> list[float]:
+        if isinstance(self.end, FreeEnd):
+            return [yb[3] - self.m_end, yb[4] - self.f_end[0], yb[5] - self.f_end[1]]
+        last = yb[2] - self.end.angle if isinstance(self.end, Clamp) else yb[3]
+        return [yb[0] - self.pL[0], yb[1] - self.pL[1], last]
+
+    def bc(self, ya: Array, yb: Array) -> Array:
+        return np.array(self.start_residual(ya) + self.end_residual(yb))
+
+    def bc_jac(self, ya: Array, yb: Array) -> tuple[Array, Array]:
+        Ja, Jb = np.zeros((9, 9)), np.zeros((9, 9))
+        Ja[0, 0] = Ja[1, 1] = 1.0
+        Ja[2, 2 if isinstance(self.start, Clamp) else 3] = 1.0
+        Ja[3, 6] = Ja[4, 7] = Ja[5, 8] = 1.0
+        rows = [3, 4, 5] if isinstance(self.end, FreeEnd) else [0, 1, 2 if isinstance(self.end, Clamp) else 3]
+        for i, j in enumerate(rows):
+            Jb[6 + i, j] = 1.0
+        return Ja, Jb
+
+    def initial_state(self, unknowns: Array) -> Array:
+        """Start state from the three unknowns (m0 or theta0, n_x0, n_y0), nondimensional."""
+        if isinstance(self.start, Clamp):
+            th, m0 = self.start.angle, unknowns[0]
+        else:
+            th, m0 = unknowns[0], 0.0
+        return np.array([self.p0[0], self.p0[1], th, m0, unknowns[1], unknowns[2], 0, 0, 0])
+
+    def build(self, y_of_s: Callable[[Array], Array], method: str, diagnostics: dict) -> PlanarSolution:
+        """Dimensional :class:`PlanarSolution` from the nondimensional state ``y_of_s``."""
+        L, B, sc = self.L, self.B, self.scale
+        y = lambda s: y_of_s(np.asarray(s) / L) * sc[:, None]  # noqa: E731
+        ya, yb = y(np.array([0.0]))[:, 0], y(np.array([L]))[:, 0]
+        q = self.q * B / L**3
+        work = q @ yb[7:9]
+        supports = {"start": (-ya[4:6], [0.0, 0.0, -ya[3]])}
+        if isinstance(self.end, FreeEnd):
+            work += np.dot(self.end.force, yb[0:2]) + self.end.moment * yb[2]
+        else:
+            supports["end"] = (yb[4:6], [0.0, 0.0, yb[3]])
+        return PlanarSolution(
+            L=L, B=B, energy=float(yb[6] - work), bending_energy=float(yb[6]),
+            load_work=float(work), tip=frozen([yb[0], yb[1], 0.0]), tip_angle=float(yb[2]),
+            reactions=make_reactions(**supports),
+            supports=(_KIND[type(self.start)], _KIND[type(self.end)]),
+            source=SOURCE, method=method, diagnostics=MappingProxyType(diagnostics),
+            _angle=lambda s: y(s)[2], _curvature=lambda s: y(s)[3] / B,
+            _position=lambda s: y(s)[0:2].T, _force=lambda s: y(s)[4:6].T,
+        )
+
+
+def _guess_state(prob: _Problem, s: Array, theta: Array, force0: Array) -> Array:
+    x = prob.p0[0] + cumulative_trapezoid(np.cos(theta), s, initial=0.0)
+    y = prob.p0[1] + cumulative_trapezoid(np.sin(theta), s, initial=0.0)
+    m = np.gradient(theta, s)
+    n = force0[:, None] - prob.q[:, None] * s
+    U = cumulative_trapezoid(0.5 * m**2, s, initial=0.0)
+    X, Y = cumulative_trapezoid(x, s, initial=0.0), cumulative_trapezoid(y, s, initial=0.0)
+    return np.vstack([x, y, theta, m, n, U, X, Y])
+
+
+def solve_planar_bvp(
+    start: Support,
+    end: Support,
+    L: float = 1.0,
+    B: float = 1.0,
+    q: ArrayLike = (0.0, 0.0),
+    theta_guess: Callable[[Array], Array] | None = None,
+    force_guess: ArrayLike = (0.0, 0.0),
+    tol: float = 1e-10,
+    max_nodes: int = 200_000,
+) -> PlanarSolution:
+    """Planar elastica equilibrium by collocation (``scipy.integrate.solve_bvp``).
+
+    Parameters
+    ----------
+    start : Clamp or Pin
+        Support at ``s = 0``.
+    end : Clamp, Pin or FreeEnd
+        Support or load at ``s = L``.
+    L, B : float
+        Length [m] and bending stiffness [N m^2].
+    q : array_like, shape (2,)
+        Uniform dead load per length [N/m].
+    theta_guess : callable, optional
+        ``theta_guess(s)`` [rad] for ``s`` in [0, L] (shape (n,) -> (n,)); selects the
+        branch. Default: linear between clamp angles, else constant start angle.
+    force_guess : array_like, shape (2,)
+        Guess of the internal force ``n(0)`` [N].
+    tol : float
+        solve_bvp relative residual tolerance (at most 1e-10 for references).
+
+    Returns
+    -------
+    PlanarSolution
+        ``method = "solve_bvp"``; ``shape`` etc. use solve_bvp's C1 cubic interpolant.
+
+    Raises
+    ------
+    RuntimeError
+        If solve_bvp does not converge (status and message included).
+    """
+    prob = _Problem(start, end, L, B, q)
+    tol = check_positive("tol", tol)
+    s = np.linspace(0.0, 1.0, 201)
+    if theta_guess is None:
+        a = start.angle if isinstance(start, Clamp) else 0.0
+        b = end.angle if isinstance(end, Clamp) else a
+        theta = a + (b - a) * s
+    else:
+        theta = np.asarray(theta_guess(s * prob.L), dtype=float)
+        if theta.shape != s.shape or not np.all(np.isfinite(theta)):
+            raise ValueError("theta_guess(s) must return finite angles of the shape of s")
+    f0 = np.array(_pair("force_guess", force_guess)) * prob.L**2 / prob.B
+    res = solve_bvp(prob.rhs, prob.bc, s, _guess_state(prob, s, theta, f0),
+                    fun_jac=prob.jac, bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2,
+                    max_nodes=max_nodes)
+    if res.status != 0:
+        raise RuntimeError(f"solve_bvp did not converge (status {res.status}): {res.message}")
+    diag = {"nodes": float(len(res.x)), "max_rms_residual": float(np.max(res.rms_residuals)),
+            "niter": float(res.niter)}
+    return prob.build(res.sol, "solve_bvp", diag)
+
+
+def shoot_planar(
+    start: Support,
+    end: Support,
+    unknowns: ArrayLike,
+    L: float = 1.0,
+    B: float = 1.0,
+    q: ArrayLike = (0.0, 0.0),
+    rtol: float = 1e-12,
+) -> PlanarSolution:
+    """Planar elastica equilibrium by shooting (``solve_ivp`` + ``scipy.optimize.root``).
+
+    Parameters
+    ----------
+    start, end, L, B, q
+        As in :func:`solve_planar_bvp`.
+    unknowns : array_like, shape (3,)
+        Initial guess of the unknown start values: ``(m(0) [N m], n_x(0), n_y(0) [N])``
+        for a clamped start, ``(theta(0) [rad], n_x(0), n_y(0))`` for a pinned start.
+    rtol : float
+        Relative and absolute tolerance of the DOP853 integration (nondimensional).
+
+    Returns
+    -------
+    PlanarSolution
+        ``method = "shooting"``; ``shape`` etc. use the DOP853 dense output.
+
+    Raises
+    ------
+    RuntimeError
+        If the root finder does not converge.
+    """
+    prob = _Problem(start, end, L, B, q)
+    z0 = np.asarray(unknowns, dtype=float).ravel()
+    if z0.shape != (3,) or not np.all(np.isfinite(z0)):
+        raise ValueError(f"unknowns must be 3 finite start values, got {unknowns!r}")
+    z0 = z0 * np.array([1.0 if isinstance(start, Pin) else L / B, L**2 / B, L**2 / B])
+
+    def integrate(z: Array, dense: bool = False):
+        return solve_ivp(prob.rhs, (0.0, 1.0), prob.initial_state(z), method="DOP853",
+                         rtol=rtol, atol=rtol, dense_output=dense)
+
+    sol = root(lambda z: prob.end_residual(integrate(z).y[:, -1]), z0, method="hybr",
+               options={"xtol": 1e-14})
+    resid = np.max(np.abs(sol.fun))
+    if not sol.success and resid > 1e-11:
+        raise RuntimeError(f"shooting did not converge (residual {resid:.2e}): {sol.message}")
+    ivp = integrate(sol.x, dense=True)
+    return prob.build(lambda s: ivp.sol(np.asarray(s)), "shooting",
+                      {"end_residual": float(resid), "nfev": float(sol.nfev)})

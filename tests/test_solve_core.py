@@ -1,0 +1,118 @@
+"""Equilibria of the core solver against closed forms (issue 2).
+
+Orders: the equal-edge discretisation with the node clamp is second order (midpoint
+rule on each cell, central differences of the tangent), so errors must fall like N⁻²;
+the fitted order is asserted within ±0.15 and the finest error is capped at a value a
+few times C·N⁻² with the constant read off the coarsest level's theory, not from rodopt.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import rodopt as R
+
+ROD = R.Rod(length=1.0, bending=1.0, twisting=1.0)
+# α = PL²/B = 2 cantilever: tip from the elliptic-integral solution (Mattiasson 1981
+# tabulates the deflections 0.49346 / 0.16064)
+TIP_ALPHA2 = np.array([0.839358279175, -0.493457480397])
+
+
+def cantilever(force=(0.0, -2.0, 0.0), **clamp):
+    return R.Scene(ROD, start=R.Clamp(position=(0, 0, 0), tangent=(1, 0, 0), normal=(0, 0, 1), **clamp),
+                   end=R.Free(force=force))
+
+
+def test_api_example_fields():
+    res = R.solve(cantilever(), N=100)
+    assert res.success and res.status == "converged"
+    assert res.positions.shape == (101, 3) and res.frames.shape == (100, 3, 3)
+    assert res.stats.model == "planar" and res.stats.variables == 100  # one angle per edge
+    F = res.frames
+    assert np.allclose(np.einsum("nij,nik->njk", F, F), np.eye(3), atol=1e-12)
+    assert np.allclose(F[:, :, 0], np.diff(res.positions, axis=0) * 100, atol=1e-12)
+    assert res.energy == pytest.approx(res.bending_energy - np.dot((0, -2, 0), res.tip), rel=1e-12)
+
+
+def test_cantilever_alpha2_second_order(order):
+    Ns = [20, 40, 80, 160]
+    errs = [np.linalg.norm(R.solve(cantilever(), N=N).tip[:2] - TIP_ALPHA2) for N in Ns]
+    assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
+    assert errs[-1] < 2e-5  # ≈ 0.3/N² at N = 160
+
+
+def test_paper_edge_clamp_is_first_order(order):
+    """The paper's clamp fixes the first edge: rigid half edge, O(1/N) (DESIGN.md)."""
+    Ns = [20, 40, 80]
+    errs = [np.linalg.norm(R.solve(cantilever(), N=N, clamp="edge").tip[:2] - TIP_ALPHA2) for N in Ns]
+    assert order(Ns, errs) == pytest.approx(1.0, abs=0.15)
+
+
+@pytest.mark.parametrize("m", [1.0, 2.0 * math.pi])
+def test_end_moment_circular_arc(m, order):
+    """Pure bending: arc of curvature M/B; at ML/B = 2π a closed ring (tip back at 0)."""
+    exact = np.array([math.sin(m) / m, (1.0 - math.cos(m)) / m, 0.0])
+    Ns = [20, 40, 80, 160]
+    errs, eerrs = [], []
+    for N in Ns:
+        res = R.solve(R.Scene(ROD, R.Clamp(), R.Free(moment=m)), N=N)
+        assert res.success
+        errs.append(np.linalg.norm(res.tip - exact))
+        eerrs.append(abs(res.energy - (0.5 * m * m - m * m)))  # ½BκL·κ − M·θ(L), θ(L) = m
+        # discrete equilibrium: every interior turning angle equals arcsin(M h / B)
+        turn = np.diff(res.tangent_angles)
+        assert np.allclose(turn, math.asin(m / N), rtol=1e-9)
+    assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
+    assert errs[-1] < 1e-5 * m**3  # cap at N = 160 (measured ≈ 3e-6 m^2.4)
+    # the moment works on the ghost end tangent, so the energy is second order too
+    assert order(Ns, eerrs) == pytest.approx(2.0, abs=0.15)
+    assert eerrs[-1] < 2.0 * m**2 / 160**2  # cap: measured ≈ 1.6 m²·h² at the ring
+
+
+@pytest.mark.parametrize("C,turns", [(1.0, 0.5), (2.0, 0.6), (0.5, 2.5)])
+def test_twisted_straight_rod_below_greenhill(C, turns):
+    """Below the Greenhill threshold (C·Θ/B < 8.9868) the rod stays straight with
+    E = CΘ²/(2L) and twisting moment CΘ/L (exact also for the discrete energy: uniform twist)."""
+    rod = R.Rod(length=1.0, bending=1.0, twisting=C)
+    theta = 2 * math.pi * turns
+    assert C * theta < 8.9868
+    sc = R.Scene(rod, R.Clamp(), R.Clamp(position=(1, 0, 0), tangent=(1, 0, 0), turns=turns, slide=(1, 0, 0)))
+    res = R.solve(sc, N=40)
+    assert res.success and res.stats.model == "framed"
+    assert res.twist_energy == pytest.approx(C * theta**2 / 2, rel=1e-9)
+    assert res.bending_energy == pytest.approx(0.0, abs=1e-12)
+    assert res.reactions["end"].moment[0] == pytest.approx(C * theta, rel=1e-8)
+    assert res.reactions["start"].moment[0] == pytest.approx(-C * theta, rel=1e-8)
+    assert np.allclose(res.positions[:, 1:], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("force", [(0.0, -2.0, 0.0), (0.3, 1.1, 0.0), (0.2, -0.7, 1.5)])
+def test_clamp_reaction_balances_load(force):
+    """The reaction from IPOPT's multipliers equals minus the end load, and its moment
+    about the clamp equals −(tip × load), to solver tolerance."""
+    res = R.solve(cantilever(force=force), N=60)
+    assert res.success
+    F = np.array(force)
+    assert np.allclose(res.reactions["start"].force, -F, atol=1e-8)
+    assert np.allclose(res.reactions["start"].moment, -np.cross(res.tip, F), atol=1e-8)
+
+
+def test_spatial_model_matches_planar():
+    """The same planar scene solved with unit-tangent variables gives the same shape."""
+    a = R.solve(cantilever(), N=40)
+    b = R.solve(cantilever(), N=40, model="spatial")
+    assert b.stats.model == "spatial"
+    assert np.allclose(a.positions, b.positions, atol=1e-9)
+    assert a.energy == pytest.approx(b.energy, rel=1e-8)  # IPOPT tol 1e-10 on the KKT error
+
+
+def test_nlp_is_reused_for_new_numbers():
+    R.solve(cantilever(force=(0, -1.0, 0)), N=37)
+    res = R.solve(cantilever(force=(0, -2.0, 0)), N=37)
+    assert res.stats.reused and res.stats.build_seconds == 0.0
+
+
+def test_max_iter_is_not_success():
+    res = R.solve(cantilever(force=(0, -20.0, 0)), N=50, max_iter=1)
+    assert not res.success and res.status == "max_iter"
+    assert "max_iter" in res.message
