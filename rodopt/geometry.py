@@ -88,16 +88,46 @@ def bishop_frames(X: np.ndarray, d2_first=None) -> np.ndarray:
         ref = np.asarray(d2_first, dtype=float)
     b = ref - np.dot(ref, t[0]) * t[0]
     b /= np.linalg.norm(b)
-    out = np.empty((len(t), 3, 3))
-    for i in range(len(t)):
-        if i > 0:
-            b = transport(b, t[i - 1], t[i])
-            b -= np.dot(b, t[i]) * t[i]  # keep orthogonality against round-off
-            b /= np.linalg.norm(b)
-        out[i, :, 0] = t[i]
-        out[i, :, 1] = b
-        out[i, :, 2] = np.cross(t[i], b)
-    return out
+    # the transport from edge 1 to edge i is the product of the per-node rotations;
+    # compose them as unit quaternions with a prefix scan (log₂N vectorised steps)
+    Q = _prefix_product(_transport_quaternions(t))
+    bs = np.vstack([b, _quat_rotate(Q, b)])
+    bs -= np.sum(bs * t, axis=1)[:, None] * t  # orthogonality against round-off
+    bs /= np.linalg.norm(bs, axis=1)[:, None]
+    return np.stack([t, bs, np.cross(t, bs)], axis=2)
+
+
+def _transport_quaternions(t: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of the rotations taking t_i to t_{i+1}, (N−1, 4)."""
+    w = 1.0 + np.sum(t[:-1] * t[1:], axis=1)
+    q = np.column_stack([w, np.cross(t[:-1], t[1:])])
+    return q / np.linalg.norm(q, axis=1)[:, None]
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a ⊗ b (rotation b first, then a), batched (..., 4)."""
+    aw, av = a[..., :1], a[..., 1:]
+    bw, bv = b[..., :1], b[..., 1:]
+    return np.concatenate([aw * bw - np.sum(av * bv, axis=-1, keepdims=True),
+                           aw * bv + bw * av + np.cross(av, bv)], axis=-1)
+
+
+def _prefix_product(q: np.ndarray) -> np.ndarray:
+    """``P_i = q_i ⊗ … ⊗ q_1`` for all i (Hillis–Steele scan)."""
+    P = q.copy()
+    k = 1
+    while k < len(P):
+        P[k:] = _quat_mul(P[k:], P[:-k])
+        P /= np.linalg.norm(P, axis=1)[:, None]
+        k *= 2
+    return P
+
+
+def _quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vector ``v`` (3,) by each unit quaternion in ``q`` (n, 4)."""
+    w, u = q[:, :1], q[:, 1:]
+    c = np.cross(u, v)
+    return v + 2.0 * w * c + 2.0 * np.cross(u, c)
 
 
 def material_frames(X: np.ndarray, angles: np.ndarray, d2_first=None) -> np.ndarray:

@@ -9,7 +9,7 @@ linearly so that the winding number of the clamps (``turns``) is kept.
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 from scipy.optimize import brentq
@@ -114,7 +114,7 @@ def _sigma(scene: Scene, X: np.ndarray) -> np.ndarray:
 
 
 def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = None,
-                     equal: bool = True) -> EdgeState:
+                     equal: bool = True, directors: bool = True) -> EdgeState:
     """An ``EdgeState`` from nodes ``X`` (N+1, 3) in units of L."""
     N = len(X) - 1
     dirs = geometry.tangents(X)
@@ -123,12 +123,13 @@ def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = Non
     if isinstance(scene.start, Clamp):
         a0 = math.atan2(scene.start.tangent[1], scene.start.tangent[0])
         theta += 2.0 * math.pi * round((a0 - theta[0]) / (2.0 * math.pi))
-    if d2 is None:
+    if d2 is None and directors:
         d2 = _twist_directors(scene, X)
     return EdgeState(dirs=dirs, d2=d2, r=r, x0=X[0].copy(), sigma=_sigma(scene, X), theta=theta)
 
 
-def initial_state(scene: Scene, N: int, initial=None, equal: bool = True) -> EdgeState:
+def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
+                  directors: bool = True) -> EdgeState:
     """The initial configuration for ``solve``.
 
     Parameters
@@ -167,7 +168,7 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True) -> Edg
         raise ValueError("initial guess produced non-finite positions")
     if np.any(geometry.lengths(X) <= 0):
         raise ValueError("initial guess has coincident consecutive nodes")
-    return state_from_curve(scene, X, d2, equal)
+    return state_from_curve(scene, X, d2, equal, directors)
 
 
 def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:

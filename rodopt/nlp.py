@@ -90,13 +90,19 @@ class RodNLP:
         IPOPT options (without the ``ipopt.`` prefix).
     """
 
-    def __init__(self, st: Structure, ipopt: dict) -> None:
+    def __init__(self, st: Structure, ipopt: dict, graph: str = "mx") -> None:
         self.st = st
         N, h = st.N, 1.0 / st.N
+        # MX: vectorised operations are single graph nodes, so building is O(1) in N;
+        # SX: scalar graph, cheaper per evaluation for small N
+        S = ca.MX if graph == "mx" else ca.SX
+        self._S = S
         pslc = param_slices()
-        self.p = p = ca.SX.sym("p", sum(PARAM_SIZES.values()))
+        self.p = p = S.sym("p", sum(PARAM_SIZES.values()))
         P = {name: p[pslc[name]] for name in PARAM_ORDER}
-        self._vars: list[tuple[str, ca.SX, np.ndarray, np.ndarray]] = []
+        self.slices, self.lbx, self.ubx = self._layout(st)
+        self.x = S.sym("x", int(self.lbx.size))
+        V = {name: self.x[sl] for name, sl in self.slices.items()}
         lo, hi = st.free_range
         nf = hi - lo
         fixed_a, fixed_b = st.fixed_edges
@@ -104,35 +110,34 @@ class RodNLP:
 
         # --- edge directions -------------------------------------------------------
         if planar:
-            th = self._var("theta", nf)
+            th = V["theta"]
             theta = ca.vertcat(*([P["angle_s"]] if fixed_a else []), th,
                                *([P["angle_e"]] if fixed_b else [])).T  # 1×N
             T = ca.vertcat(ca.cos(theta), ca.sin(theta))  # 2×N
             cos_int = ca.cos(theta[:, 1:] - theta[:, :-1])
             self.theta = theta
         else:
-            Tf = self._var("tangent", 3 * nf).reshape((3, nf))
+            Tf = ca.reshape(V["tangent"], 3, nf)
             T = ca.horzcat(*([P["tan_s"]] if fixed_a else []), Tf, *([P["tan_e"]] if fixed_b else []))
             cos_int = ca.sum1(T[:, :-1] * T[:, 1:])
         if st.model == "framed":
-            Df = self._var("director", 3 * nf).reshape((3, nf))
+            Df = ca.reshape(V["director"], 3, nf)
             D = ca.horzcat(*([P["nor_s"]] if fixed_a else []), Df, *([P["nor_e"]] if fixed_b else []))
 
         # --- edge lengths ----------------------------------------------------------
         free_len = st.length_mode != "equal"
         if free_len:
-            upper = st.mesh_bound * h if st.length_mode == "total" else np.inf
-            r = self._var("length", N, 1e-3 * h, upper).T  # 1×N
+            r = V["length"].T  # 1×N
         else:
             r = ca.DM.ones(1, N) * h
-        lam = self._var("lambda", 1, 1e-3, np.inf) if st.length_mode == "penalty" else 1.0
+        lam = V["lambda"] if st.length_mode == "penalty" else 1.0
 
         # --- ends -----------------------------------------------------------------
-        sig_s = self._var("sigma_s", 1) if st.start_slide else 0.0
-        sig_e = self._var("sigma_e", 1) if st.end_slide else 0.0
+        sig_s = V["sigma_s"] if st.start_slide else 0.0
+        sig_e = V["sigma_e"] if st.end_slide else 0.0
         dim = st.dim
         if st.start == "free":
-            x0 = self._var("x0", dim)
+            x0 = V["x0"]
         else:
             x0 = P["pos_s"][:dim] + sig_s * P["slide_s"][:dim]
         xN = x0 + ca.sum2(ca.repmat(r, dim, 1) * T[:dim, :])
@@ -164,7 +169,7 @@ class RodNLP:
             tw = ca.sum2(en.twist_node(m_int, r[:, :-1], r[:, 1:])) + sum(tw_terms)
             E_twist = 0.5 * P["twist_ratio"] * lam * tw
         else:
-            E_twist = ca.SX(0)
+            E_twist = 0.0
 
         # --- work of dead loads -------------------------------------------------------
         W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
@@ -172,7 +177,7 @@ class RodNLP:
             # a free end under a moment acts at the node: ghost tangent angle with a
             # half-cell bending term (otherwise the last half edge is straight and the
             # energy is only first order); the moment works on the ghost angle
-            th_end = self._var("theta_end", 1)
+            th_end = V["theta_end"]
             E_bend += 0.5 * lam**3 * en.bend_half_cell(ca.cos(th_end - theta[:, -1]), r[:, -1], st.variant)
             W += P["moment_e"] * th_end
             self.end_angle = th_end
@@ -181,7 +186,7 @@ class RodNLP:
             q = P["load"][:dim]
             if free_len:
                 # Q_j = Σ_{i>=j} w_i (trapezoid weights): local recursion keeps the Hessian banded
-                Q = self._var("load_weight", N).T
+                Q = V["load_weight"].T
                 g += [Q[:, -1] - 0.5 * r[:, -1],
                       (Q[:, :-1] - Q[:, 1:] - 0.5 * (r[:, :-1] + r[:, 1:])).T]
                 lbg += [0.0] * N
@@ -213,37 +218,59 @@ class RodNLP:
             ubg.append(0.0)
         elif st.length_mode == "penalty":
             alpha, beta = st.penalty
-            s = self._var("slack_len", 1, 0.0, np.inf)
-            mx = self._var("slack_max", 1, 0.0, np.inf)
+            s, mx = V["slack_len"], V["slack_max"]
             g += [lam - ca.sum2(r), lam - 1.0 - s, 1.0 - lam - s, (r - mx).T]
             lbg += [0.0, -np.inf, -np.inf] + [-np.inf] * N
             ubg += [0.0, 0.0, 0.0] + [0.0] * N
             f += 0.5 * (N**alpha * s + N**beta * mx)
 
-        self.x = ca.vertcat(*[v[1] for v in self._vars])
-        self.g = ca.vertcat(*g) if g else ca.SX(0, 1)
+        self.g = ca.vertcat(*g) if g else S(0, 1)
         self.f = f
-        self.lbx = np.concatenate([v[2] for v in self._vars])
-        self.ubx = np.concatenate([v[3] for v in self._vars])
         self.lbg, self.ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
-        self.slices = {}
-        k = 0
-        for name, sym, _, _ in self._vars:
-            self.slices[name] = slice(k, k + sym.numel())
-            k += sym.numel()
         self.n_var, self.n_con = self.x.numel(), self.g.numel()
         opts = {"ipopt": dict(ipopt), "print_time": False}
         self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
         self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
-        lam_g = ca.SX.sym("lam_g", self.n_con)
+        lam_g = S.sym("lam_g", self.n_con)
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
         self.dL_dp = ca.Function("dL_dp", [self.x, p, lam_g], [ca.gradient(lagr, p)])
         self._lam_g_sym, self._lagr = lam_g, lagr
 
-    def _var(self, name: str, n: int, lb: float = -np.inf, ub: float = np.inf) -> ca.SX:
-        sym = ca.SX.sym(name, n)
-        self._vars.append((name, sym, np.full(n, lb), np.full(n, ub)))
-        return sym
+    @staticmethod
+    def _layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
+        """Names, slices and bounds of the NLP variables, in order."""
+        N, h = st.N, 1.0 / st.N
+        lo, hi = st.free_range
+        nf = hi - lo
+        inf = np.inf
+        rows = []
+        if st.model == "planar":
+            rows.append(("theta", nf, -inf, inf))
+        else:
+            rows.append(("tangent", 3 * nf, -inf, inf))
+        if st.model == "framed":
+            rows.append(("director", 3 * nf, -inf, inf))
+        if st.length_mode != "equal":
+            rows.append(("length", N, 1e-3 * h, st.mesh_bound * h if st.length_mode == "total" else inf))
+        if st.length_mode == "penalty":
+            rows += [("lambda", 1, 1e-3, inf), ("slack_len", 1, 0.0, inf), ("slack_max", 1, 0.0, inf)]
+        if st.start_slide:
+            rows.append(("sigma_s", 1, -inf, inf))
+        if st.end_slide:
+            rows.append(("sigma_e", 1, -inf, inf))
+        if st.start == "free":
+            rows.append(("x0", st.dim, -inf, inf))
+        if st.distributed and st.length_mode != "equal":
+            rows.append(("load_weight", N, -inf, inf))
+        if st.end_moment:
+            rows.append(("theta_end", 1, -inf, inf))
+        slices, k = {}, 0
+        for name, n, _, _ in rows:
+            slices[name] = slice(k, k + n)
+            k += n
+        lb = np.concatenate([np.full(n, a) for _, n, a, _ in rows])
+        ub = np.concatenate([np.full(n, b) for _, n, _, b in rows])
+        return slices, lb, ub
 
     # --- packing ----------------------------------------------------------------
     def pack(self, s: EdgeState) -> np.ndarray:

@@ -135,7 +135,8 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     if raw and raw.get("structure") == st:
         x0, warm = np.clip(raw["x"], nlp.lbx, nlp.ubx), True
     else:
-        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal"))
+        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
+                                    directors=st.model == "framed"))
     t1 = time.perf_counter()
     try:
         sol = nlp.solver(x0=x0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
