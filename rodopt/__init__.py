@@ -4,6 +4,7 @@ The discrete energy of Dondl, Hounkpe & Jesenko (Γ-convergence of a discrete Ki
 rod energy) is built symbolically in CasADi and minimised by IPOPT under hard
 constraints (clamped frames, length).
 """
+from .continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
 from .energy import DiscreteEnergy, discrete_energy
 from .result import Reaction, Result, Stats
 from .scene import Clamp, Free, Pin, Rod, Scene, UniformLoad
@@ -14,5 +15,6 @@ __all__ = [
     "Rod", "Scene", "Clamp", "Pin", "Free", "UniformLoad",
     "solve", "Result", "Reaction", "Stats", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
+    "continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",
 ]
 __version__ = "0.1.0"

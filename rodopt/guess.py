@@ -179,3 +179,22 @@ def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     u = s / s[-1] * cum[-1]
     return np.column_stack([np.interp(u, cum, P[:, k]) for k in range(3)])
+
+
+def retwist(state: EdgeState, old: Scene, new: Scene) -> EdgeState:
+    """Map a configuration of ``old`` to the boundary data of ``new``: the change of the
+    clamps' ``turns`` is spread linearly along the rod, so a warm start keeps (and moves)
+    the winding number instead of snapping to the nearest end frame mod 2π."""
+    def turns(scene, which):
+        s = getattr(scene, which)
+        return s.turns if isinstance(s, Clamp) else 0.0
+    ds = turns(new, "start") - turns(old, "start")
+    de = turns(new, "end") - turns(old, "end")
+    if state.d2 is None or (ds == 0.0 and de == 0.0):
+        return state
+    N = len(state.dirs)
+    s_mid = (np.arange(N) + 0.5) / N
+    phi = 2.0 * math.pi * (ds * (1.0 - s_mid) + de * s_mid)
+    t, d = state.dirs, state.d2
+    d_new = np.cos(phi)[:, None] * d + np.sin(phi)[:, None] * np.cross(t, d)
+    return EdgeState(dirs=t, d2=d_new, r=state.r, x0=state.x0, sigma=state.sigma, theta=state.theta)

@@ -344,6 +344,6 @@ class RodNLP:
         if not hasattr(self, "_hess"):
             H = ca.hessian(self._lagr, self.x)[0]
             J = ca.jacobian(self.g, self.x)
-            self._hess = ca.Function("hess", [self.x, self.p, self._lam_g_sym], [H, J])
+            self._hess = ca.Function("lagrangian_hessian", [self.x, self.p, self._lam_g_sym], [H, J])
         return self._hess
 

@@ -98,8 +98,8 @@ class Result:
     stats : Stats
     scene : Scene
     N : int
-    stability : object or None
-        Stability verdict (filled by the stability analysis).
+    stability : Stability
+        Stability verdict (``rodopt.stability``), computed on first access and cached.
     """
 
     success: bool
@@ -114,9 +114,20 @@ class Result:
     stats: Stats
     scene: Any
     N: int
-    stability: Optional[Any] = None
     tangent_angles: Optional[np.ndarray] = None
     _raw: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def stability(self):
+        """The stability verdict of this equilibrium (computed on first access)."""
+        if "stability" not in self._raw:
+            from .stability import analyse, unavailable
+            raw = self._raw
+            if not self.success or "nlp" not in raw:
+                self._raw["stability"] = unavailable(self.status)
+            else:
+                self._raw["stability"] = analyse(raw["nlp"], raw["x"], raw["p"], raw["lam_g"])
+        return self._raw["stability"]
 
     @property
     def tip(self) -> np.ndarray:

@@ -13,7 +13,7 @@ from . import status as st_
 from ._validate import choice, finite_scalar
 from .energy import VARIANTS
 from .geometry import bishop_frames
-from .guess import initial_state
+from .guess import initial_state, retwist
 from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, param_slices, \
     scaled_parameters
 from .nlp import get_nlp
@@ -134,6 +134,9 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     raw = getattr(initial, "_raw", None)
     if raw and raw.get("structure") == st:
         x0, warm = np.clip(raw["x"], nlp.lbx, nlp.ubx), True
+        old_scene = getattr(initial, "scene", None)
+        if st.model == "framed" and old_scene is not None and "p" in raw:
+            x0 = nlp.pack(retwist(nlp.unpack(x0, raw["p"]), old_scene, scene))
     else:
         x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
                                     directors=st.model == "framed"))
@@ -210,7 +213,7 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
                   positions=X, frames=frames, energy=scale * (E_b + E_t - W),
                   bending_energy=scale * E_b, twist_energy=scale * E_t, reactions=reactions,
                   stats=stats, scene=scene, N=N, tangent_angles=theta,
-                  _raw={"structure": st, "x": x, "lam_g": lam_g, "p": p})
+                  _raw={"structure": st, "x": x, "lam_g": lam_g, "p": p, "nlp": nlp})
 
 
 def _g_eval(nlp, x, p) -> np.ndarray:

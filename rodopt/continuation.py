@@ -1,0 +1,240 @@
+"""Following an equilibrium branch in a scalar scene parameter, and locating the
+parameter at which its stability changes.
+
+``continuation`` warm-starts each IPOPT solve from a secant predictor of the two
+previous points (same NLP, exact variables, so twist winding and buckling direction are
+kept), halves the step where a solve fails, records every point's stability, and
+returns what it has if interrupted.  ``critical_point`` brackets a sign change of the
+smallest reduced-Hessian eigenvalue and refines it with Brent's method.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .result import Result
+from .scene import Scene
+from .solve import solve
+
+
+@dataclass
+class Branch:
+    """A branch of equilibria.
+
+    Attributes
+    ----------
+    parameter : (n,) array
+        Parameter values reached (including intermediate points from step halving).
+    energy : (n,) array
+    stable : (n,) bool array
+        Stability verdict ``== "stable"`` at each point.
+    verdict : list of str
+    smallest_eigenvalue : (n,) array
+    tip : (n, 3) array
+        Last node position.
+    reactions : list of dict
+        ``Result.reactions`` at each point.
+    results : list of Result
+    complete : bool
+        False if the branch stopped early (failure or interrupt); see ``message``.
+    message : str
+    """
+
+    parameter: np.ndarray
+    energy: np.ndarray
+    stable: np.ndarray
+    verdict: list
+    smallest_eigenvalue: np.ndarray
+    tip: np.ndarray
+    reactions: list
+    results: list
+    complete: bool
+    message: str
+    seconds: float = 0.0
+
+
+class _Predicted:
+    """A stand-in initial guess carrying raw NLP variables (see ``solve(initial=...)``)."""
+
+    def __init__(self, structure, x: np.ndarray, p: np.ndarray, scene: Scene) -> None:
+        self._raw = {"structure": structure, "x": x, "p": p}
+        self.scene = scene
+
+
+def _progress(i: int, n: int, value: float, t0: float) -> None:
+    width = 30
+    done = int(width * i / max(n, 1))
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n}  value={value:.6g}  "
+                     f"{time.perf_counter() - t0:.1f}s")
+    if i == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], N: int = 100, *,
+                 initial=None, stability: bool = True, progress: bool = False,
+                 max_halvings: int = 8, **solve_options) -> Branch:
+    """Follow the equilibrium branch of ``make_scene(v)`` for ``v`` in ``values``.
+
+    Parameters
+    ----------
+    make_scene : callable
+        ``float -> Scene``; the structure (support types, N) must not change with v.
+    values : sequence of float
+        Parameter values in the order to follow them.
+    N : int
+    initial : optional
+        Initial guess for the first value (see ``solve``).
+    stability : bool
+        Compute the stability verdict at every point.
+    progress : bool
+        Draw a progress bar on stderr.
+    max_halvings : int
+        How many times a failed step may be halved before the branch stops.
+    **solve_options
+        Passed to ``solve``.
+
+    Returns
+    -------
+    Branch
+    """
+    values = [float(v) for v in values]
+    if not values:
+        raise ValueError("values must contain at least one parameter value")
+    if not all(np.isfinite(values)):
+        raise ValueError("values must be finite")
+    pts: list[tuple[float, Result]] = []
+    complete, message = True, "branch complete"
+    t0 = time.perf_counter()
+    target_i = 0
+    try:
+        prev_guess = initial
+        while target_i < len(values):
+            target = values[target_i]
+            lo = pts[-1][0] if pts else None
+            v, halvings = target, 0
+            while True:
+                guess = _predict(pts, v) if len(pts) >= 2 else (pts[-1][1] if pts else prev_guess)
+                res = solve(make_scene(v), N, initial=guess, **solve_options)
+                if res.success:
+                    break
+                if lo is None or halvings >= max_halvings:
+                    complete = False
+                    message = (f"stopped at parameter {v:.8g}: {res.status} ({res.message}); "
+                               f"last converged value {lo!r}")
+                    break
+                v = 0.5 * (lo + v)
+                halvings += 1
+            if not res.success:
+                break
+            if stability:
+                _ = res.stability
+            pts.append((v, res))
+            if v == target:
+                target_i += 1
+            if progress:
+                _progress(target_i, len(values), v, t0)
+    except KeyboardInterrupt:
+        complete, message = False, f"interrupted after {len(pts)} points"
+    return _branch(pts, complete, message, time.perf_counter() - t0, stability)
+
+
+def _predict(pts, v: float):
+    """Secant predictor from the last two points of the branch (same structure)."""
+    (v0, r0), (v1, r1) = pts[-2], pts[-1]
+    s0, s1 = r0._raw["structure"], r1._raw["structure"]
+    if s0 != s1 or v1 == v0:
+        return r1
+    w = (v - v1) / (v1 - v0)
+    x = r1._raw["x"] + (r1._raw["x"] - r0._raw["x"]) * w
+    p = r1._raw["p"] + (r1._raw["p"] - r0._raw["p"]) * w
+    # the predictor already extrapolates the twist: present it as a point of the
+    # predicted scene so that solve() does not spread the turns a second time
+    return _Predicted(s1, x, p, None)
+
+
+def _branch(pts, complete: bool, message: str, seconds: float, stability: bool) -> Branch:
+    res = [r for _, r in pts]
+    ver = [r.stability.verdict if stability else "not computed" for r in res]
+    eig = np.array([r.stability.smallest if stability else np.nan for r in res])
+    return Branch(parameter=np.array([v for v, _ in pts]),
+                  energy=np.array([r.energy for r in res]),
+                  stable=np.array([v == "stable" for v in ver], dtype=bool), verdict=ver,
+                  smallest_eigenvalue=eig,
+                  tip=np.array([r.tip for r in res]).reshape(-1, 3),
+                  reactions=[r.reactions for r in res], results=res,
+                  complete=complete, message=message, seconds=seconds)
+
+
+@dataclass
+class CriticalPoint:
+    """Where the smallest reduced-Hessian eigenvalue crosses zero.
+
+    Attributes
+    ----------
+    parameter : float
+    result : Result
+        The equilibrium at the critical parameter.
+    mode : (N+1, 3) array
+        Critical mode (node displacements, max norm 1).
+    evaluations : int
+        Solves used.
+    """
+
+    parameter: float
+    result: Result
+    mode: np.ndarray
+    evaluations: int
+    history: list = field(default_factory=list)
+
+
+def critical_point(make_scene: Callable[[float], Scene], lo: float, hi: float, N: int = 100, *,
+                   xtol: float = 1e-12, initial=None, **solve_options) -> CriticalPoint:
+    """Locate the parameter in ``[lo, hi]`` where the stability verdict changes.
+
+    The branch is followed from ``lo`` (each solve warm-started from the nearest point
+    already solved), and Brent's method finds the zero of the smallest eigenvalue.
+
+    Raises
+    ------
+    ValueError
+        If the bracket is invalid or the smallest eigenvalue has the same sign at both ends.
+    """
+    lo, hi = float(lo), float(hi)
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo == hi:
+        raise ValueError(f"lo and hi must be distinct finite numbers, got {lo}, {hi}")
+    solved: dict[float, Result] = {}
+    history: list[tuple[float, float]] = []
+
+    def smallest(v: float) -> float:
+        near = min(solved, key=lambda u: abs(u - v)) if solved else None
+        res = solve(make_scene(v), N, initial=solved[near] if near is not None else initial,
+                    **solve_options)
+        if not res.success:
+            raise RuntimeError(f"solve failed at parameter {v:.10g}: {res.status}: {res.message}")
+        solved[v] = res
+        lam = res.stability.smallest
+        history.append((v, lam))
+        return lam
+
+    a, b = smallest(lo), smallest(hi)
+    if np.sign(a) == np.sign(b):
+        raise ValueError(f"the smallest eigenvalue does not change sign on [{lo}, {hi}] "
+                         f"({a:.4g} and {b:.4g}): widen the bracket")
+    pc = brentq(smallest, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps)
+    res = solved.get(pc) or solve(make_scene(pc), N, **solve_options)
+    st = res.stability
+    return CriticalPoint(parameter=pc, result=res, mode=st.modes[0], evaluations=len(history),
+                         history=history)
+
+
+def critical_parameter(make_scene: Callable[[float], Scene], lo: float, hi: float, N: int = 100,
+                       **options) -> float:
+    """The parameter in ``[lo, hi]`` at which the stability verdict changes (see
+    ``critical_point`` for the mode and the equilibrium there)."""
+    return critical_point(make_scene, lo, hi, N, **options).parameter
