@@ -7,12 +7,12 @@ constraints (clamped frames, length).
 from .continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
 from .energy import DiscreteEnergy, discrete_energy
 from .result import Reaction, Result, Stats
-from .scene import Clamp, Free, Pin, Rod, Scene, UniformLoad
+from .scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
 from .solve import solve
 from .status import STATUSES
 
 __all__ = [
-    "Rod", "Scene", "Clamp", "Pin", "Free", "UniformLoad",
+    "Rod", "Scene", "Ring", "Clamp", "Pin", "Free", "UniformLoad",
     "solve", "Result", "Reaction", "Stats", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
     "continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",

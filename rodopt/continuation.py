@@ -197,8 +197,10 @@ def critical_point(make_scene: Callable[[float], Scene], lo: float, hi: float, N
                    xtol: float = 1e-12, initial=None, **solve_options) -> CriticalPoint:
     """Locate the parameter in ``[lo, hi]`` where the stability verdict changes.
 
-    The branch is followed from ``lo`` (each solve warm-started from the nearest point
-    already solved), and Brent's method finds the zero of the smallest eigenvalue.
+    Each parameter is solved from the same initial guess (the default one, or
+    ``initial``), so the search stays on the branch that guess selects (the straight
+    strut, the straight twisted rod, the circular ring); Brent's method finds the zero of
+    the smallest reduced-Hessian eigenvalue.
 
     Raises
     ------
@@ -212,9 +214,9 @@ def critical_point(make_scene: Callable[[float], Scene], lo: float, hi: float, N
     history: list[tuple[float, float]] = []
 
     def smallest(v: float) -> float:
-        near = min(solved, key=lambda u: abs(u - v)) if solved else None
-        res = solve(make_scene(v), N, initial=solved[near] if near is not None else initial,
-                    **solve_options)
+        # every point from the same guess: a warm start from a far point may slide off an
+        # unstable branch (IPOPT's inertia correction follows negative curvature)
+        res = solve(make_scene(v), N, initial=initial, **solve_options)
         if not res.success:
             raise RuntimeError(f"solve failed at parameter {v:.10g}: {res.status}: {res.message}")
         solved[v] = res

@@ -143,6 +143,8 @@ def discrete_energy(positions, angles=None, *, bending: float = 2.0, twisting: f
     phi = np.zeros(N) if angles is None else np.asarray(angles, dtype=float).reshape(-1)
     if phi.shape != (N,):
         raise ValueError(f"angles must have shape (N,) = ({N},), got {phi.shape}")
+    if not np.all(np.isfinite(phi)):
+        raise ValueError("angles must be finite")
     B = finite_scalar("bending", bending, positive=True)
     C = finite_scalar("twisting", twisting, positive=True)
     choice("form", form, ("local", "spline"))

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from . import geometry
 from .nlp import EdgeState
-from .scene import Clamp, Free, Scene
+from .scene import Clamp, Free, Ring, Scene
 
 
 def _unit(v) -> np.ndarray:
@@ -186,6 +186,8 @@ def retwist(state: EdgeState, old: Scene, new: Scene) -> EdgeState:
     clamps' ``turns`` is spread linearly along the rod, so a warm start keeps (and moves)
     the winding number instead of snapping to the nearest end frame mod 2π."""
     def turns(scene, which):
+        if isinstance(scene, Ring):  # the ring's twist enters at the closure (end)
+            return scene.turns if which == "end" else 0.0
         s = getattr(scene, which)
         return s.turns if isinstance(s, Clamp) else 0.0
     ds = turns(new, "start") - turns(old, "start")
@@ -198,3 +200,19 @@ def retwist(state: EdgeState, old: Scene, new: Scene) -> EdgeState:
     t, d = state.dirs, state.d2
     d_new = np.cos(phi)[:, None] * d + np.sin(phi)[:, None] * np.cross(t, d)
     return EdgeState(dirs=t, d2=d_new, r=state.r, x0=state.x0, sigma=state.sigma, theta=state.theta)
+
+
+def ring_state(ring: Ring, N: int, initial=None) -> EdgeState:
+    """Initial configuration of a ``Ring``: the regular polygon (or ``initial`` nodes
+    (N+1, 3) with x_N = x_0) with the twist ``turns`` spread uniformly, edge 1 untwisted."""
+    L = ring.rod.length
+    X0, _ = ring.polygon(N)
+    X = X0 if initial is None or hasattr(initial, "_raw") else np.asarray(initial, dtype=float)
+    if X.shape != (N + 1, 3):
+        raise ValueError(f"initial for a Ring must have shape (N+1, 3) = ({N + 1}, 3), got {X.shape}")
+    X = X / L
+    frames = geometry.bishop_frames(X, ring.normal)
+    phi = 2.0 * math.pi * ring.turns * np.arange(N) / N
+    d2 = np.cos(phi)[:, None] * frames[:, :, 1] + np.sin(phi)[:, None] * frames[:, :, 2]
+    return EdgeState(dirs=frames[:, :, 0], d2=d2, r=np.full(N, 1.0 / N), x0=X[0].copy(),
+                     sigma=np.zeros(2))

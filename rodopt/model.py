@@ -97,7 +97,7 @@ class Structure:
     @property
     def fixed_edges(self) -> tuple[bool, bool]:
         """Whether edge 1 / edge N is fixed by an edge clamp."""
-        return (self.start == "clamp" and self.start_form == "edge",
+        return ((self.start == "clamp" and self.start_form == "edge") or self.start == "ring",
                 self.end == "clamp" and self.end_form == "edge")
 
     @property
@@ -108,6 +108,8 @@ class Structure:
 
     def minimum_edges(self) -> int:
         """The smallest N these supports allow."""
+        if self.start == "ring":
+            return 3
         a, b = self.fixed_edges
         both_fixed = self.start != "free" and self.end != "free"
         return max(2, 1 + int(a) + int(b) + int(both_fixed))
@@ -139,10 +141,28 @@ def scaled_parameters(scene: Scene) -> dict[str, np.ndarray]:
     p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
     q = sum((np.asarray(l.force_per_length) for l in scene.loads), z3)
     p["load"] = np.asarray(q) * qs
+    p["gauge"] = z3
     return p
 
 
-PARAM_SIZES = {"twist_ratio": 1, "moment_e": 1, "load": 3,
+def ring_parameters(ring, N: int) -> dict[str, np.ndarray]:
+    """Nondimensional parameters of a ``Ring`` at resolution N: the gauge (first node and
+    first edge frame of the regular polygon) and the closure (x_N = x_0)."""
+    L = ring.rod.length
+    X, D = ring.polygon(N)
+    t0 = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
+    z3 = np.zeros(3)
+    p = {name: np.zeros(n) for name, n in PARAM_SIZES.items()}
+    a = 2.0 * math.pi * ring.turns
+    # closure target: edge 1's director rotated by the total twist 2π·turns
+    closure = math.cos(a) * D[0] + math.sin(a) * np.cross(t0, D[0])
+    p.update(twist_ratio=np.array([ring.rod.twisting / ring.rod.bending]),
+             pos_s=X[0] / L, pos_e=X[0] / L, tan_s=t0, nor_s=D[0], nor_e=closure, gauge=D[0],
+             slide_s=z3, slide_e=z3)
+    return p
+
+
+PARAM_SIZES = {"twist_ratio": 1, "moment_e": 1, "load": 3, "gauge": 3,
                **{f"{k}_{t}": n for t in "se" for k, n in
                   (("pos", 3), ("slide", 3), ("force", 3), ("tan", 3), ("nor", 3), ("angle", 1))}}
 PARAM_ORDER = tuple(sorted(PARAM_SIZES))

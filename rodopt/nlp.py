@@ -144,6 +144,9 @@ class RodNLP:
 
         # --- elastic energy (units B/L) ---------------------------------------------
         bend = ca.sum2(en.bend_node(cos_int, r[:, :-1], r[:, 1:], st.variant))
+        ring = st.start == "ring"
+        if ring:  # closure node between edge N and edge 1
+            bend += en.bend_node(ca.dot(T[:, -1], T[:, 0]), r[:, -1], r[:, 0], st.variant)
         tw_terms = []
         for tag, at_start in (("s", True), ("e", False)):
             kind, form = (st.start, st.start_form) if at_start else (st.end, st.end_form)
@@ -167,6 +170,9 @@ class RodNLP:
             twf = ca.Function("twist", [ta, da, tb, db], [geometry.frame_twist(ta, da, tb, db)])
             m_int = twf.map(N - 1)(T[:, :-1], D[:, :-1], T[:, 1:], D[:, 1:])
             tw = ca.sum2(en.twist_node(m_int, r[:, :-1], r[:, 1:])) + sum(tw_terms)
+            if ring:
+                m_close = geometry.frame_twist(T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
+                tw += en.twist_node(m_close, r[:, -1], r[:, 0])
             E_twist = 0.5 * P["twist_ratio"] * lam * tw
         else:
             E_twist = 0.0
@@ -200,6 +206,7 @@ class RodNLP:
         f = E_bend + E_twist - W
 
         # --- constraints ------------------------------------------------------------
+        u0 = len(lbg)  # rows of the per-edge unit-vector constraints (see rodopt.stability)
         if not planar:
             g.append(ca.sum1(Tf * Tf).T - 1.0)
             lbg += [0.0] * nf
@@ -208,10 +215,21 @@ class RodNLP:
             g += [ca.sum1(Df * Df).T - 1.0, ca.sum1(Tf * Df).T]
             lbg += [0.0] * (2 * nf)
             ubg += [0.0] * (2 * nf)
+        self.unit_rows = slice(u0, len(lbg))
         if st.end != "free":
             g.append(xN - (P["pos_e"][:dim] + sig_e * P["slide_e"][:dim]))
             lbg += [0.0] * dim
             ubg += [0.0] * dim
+        if ring:
+            # gauge of the remaining symmetry (rigid rotation about edge 1 combined with a
+            # uniform counter-rotation of the material frame): the node opposite edge 1
+            # stays in the initial plane (a far node keeps the row well conditioned; a
+            # near one is moved by the symmetry only by O(h)); its multiplier vanishes
+            # at an equilibrium
+            half = N // 2
+            g.append(ca.dot(P["gauge"], ca.sum2(ca.repmat(r[:, :half], 3, 1) * T[:, :half])))
+            lbg.append(0.0)
+            ubg.append(0.0)
         if st.length_mode == "total":
             g.append(ca.sum2(r) - 1.0)
             lbg.append(0.0)

@@ -287,3 +287,50 @@ class Scene:
         """True if all data lie in the xy-plane and no twist is imposed (see ``model``)."""
         from .model import classify
         return classify(self) == "planar"
+
+
+@dataclass(frozen=True)
+class Ring:
+    """A closed rod: the last node joins the first, tangent and frame continuous.
+
+    Parameters
+    ----------
+    rod : Rod
+    turns : float
+        Total twist of the material frame around the ring, in turns (for the planar
+        circle this is the link; it is kept through continuation).
+    center : (3,) float
+        Centre of the initial circle, in length units.
+    normal : (3,) float
+        Normal of the initial circle's plane.
+
+    Notes
+    -----
+    Rigid motions are removed by a gauge: the first node and the first edge's frame are
+    held at their positions on the initial regular polygon (no load acts on a ring, so
+    the gauge carries no reaction at an equilibrium).
+    """
+
+    rod: Rod
+    turns: float = 0.0
+    center: Vec3 = (0.0, 0.0, 0.0)
+    normal: Vec3 = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.rod, Rod):
+            raise ValueError(f"Ring.rod must be a rodopt.Rod, got {type(self.rod).__name__}")
+        object.__setattr__(self, "turns", finite_scalar("Ring.turns", self.turns))
+        object.__setattr__(self, "center", vector3("Ring.center", self.center))
+        object.__setattr__(self, "normal", vector3("Ring.normal", self.normal, unit=True))
+
+    def polygon(self, N: int) -> tuple[np.ndarray, np.ndarray]:
+        """Nodes (N+1, 3) of the regular N-gon of perimeter L (x_N = x_0) and the
+        Bishop directors (N, 3) (= the plane normal), in length units."""
+        n = np.asarray(self.normal)
+        e1 = _default_normal(n)
+        e2 = np.cross(n, e1)
+        R = self.rod.length / (2.0 * N * math.sin(math.pi / N))
+        a = 2.0 * math.pi * np.arange(N + 1) / N
+        X = np.asarray(self.center) + R * (np.outer(np.cos(a), e1) + np.outer(np.sin(a), e2))
+        X[-1] = X[0]
+        return X, np.tile(n, (N, 1))

@@ -13,12 +13,12 @@ from . import status as st_
 from ._validate import choice, finite_scalar
 from .energy import VARIANTS
 from .geometry import bishop_frames
-from .guess import initial_state, retwist
+from .guess import initial_state, retwist, ring_state
 from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, param_slices, \
-    scaled_parameters
+    ring_parameters, scaled_parameters
 from .nlp import get_nlp
 from .result import Reaction, Result, Stats
-from .scene import Clamp, Free, Pin, Scene
+from .scene import Clamp, Free, Pin, Ring, Scene
 
 #: constraint violation (units of L) above which a point is never reported as a success
 FEASIBILITY_TOL = 1e-7
@@ -36,6 +36,16 @@ def structure_of(scene: Scene, N: int, *, length_mode: str = "equal", variant: s
         raise ValueError(f"N must be an integer number of edges, got {N!r}")
     choice("length_mode", length_mode, LENGTH_MODES)
     choice("variant", variant, VARIANTS)
+    if isinstance(scene, Ring):
+        if length_mode != "equal":
+            raise ValueError("length_mode must be 'equal' for a Ring")
+        st = Structure(model="framed", N=int(N), length_mode="equal", variant=variant,
+                       start="ring", end="ring", start_form=None, end_form=None,
+                       start_slide=False, end_slide=False, distributed=False,
+                       end_moment=False, mesh_bound=0.0, penalty=())
+        if N < st.minimum_edges():
+            raise ValueError(f"N must be >= {st.minimum_edges()} for a Ring, got {N}")
+        return st
     if clamp is not None:
         choice("clamp", clamp, ("node", "edge"))
     auto = classify(scene)
@@ -121,15 +131,16 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     -------
     Result
     """
-    if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a rodopt.Scene, got {type(scene).__name__}")
+    if not isinstance(scene, (Scene, Ring)):
+        raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
     t0 = time.perf_counter()
     nlp, reused = get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt))
     build = 0.0 if reused else time.perf_counter() - t0
-    p = flatten_parameters(scaled_parameters(scene))
+    ring = isinstance(scene, Ring)
+    p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
     warm = False
     raw = getattr(initial, "_raw", None)
     if raw and raw.get("structure") == st:
@@ -138,8 +149,11 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         if st.model == "framed" and old_scene is not None and "p" in raw:
             x0 = nlp.pack(retwist(nlp.unpack(x0, raw["p"]), old_scene, scene))
     else:
-        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
-                                    directors=st.model == "framed"))
+        if ring:
+            x0 = nlp.pack(ring_state(scene, st.N, initial))
+        else:
+            x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
+                                        directors=st.model == "framed"))
     t1 = time.perf_counter()
     try:
         sol = nlp.solver(x0=x0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
@@ -160,7 +174,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
 def _check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
     """With edge clamps the fixed edges shorten the free span: check it is reachable."""
     fa, fb = st.fixed_edges
-    if not (fa or fb) or st.start == "free" or st.end == "free" or st.start_slide or st.end_slide:
+    if st.start == "ring" or not (fa or fb) or st.start == "free" or st.end == "free" or st.start_slide or st.end_slide:
         return
     L, h = scene.rod.length, scene.rod.length / st.N
     pa, pb = np.asarray(scene.start.position), np.asarray(scene.end.position)
@@ -195,7 +209,7 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
         X = es.positions * L
         frames = _frames(scene, st, es, X)
         dLdp = np.asarray(nlp.dL_dp(x, p, lam_g)).reshape(-1)
-        reactions = _reactions(scene, p, dLdp, B, L)
+        reactions = {} if st.start == "ring" else _reactions(scene, p, dLdp, B, L)
         theta = None if es.theta is None else es.theta.copy()
     else:
         E_b = E_t = W = math.nan

@@ -30,8 +30,14 @@ class FramedSpline:
 
     def __init__(self, X: np.ndarray, angles: np.ndarray, length: float) -> None:
         X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] not in (2, 3) or len(X) < 2:
+            raise ValueError(f"X must have shape (N+1, 3) with N >= 1, got {X.shape}")
+        if X.shape[1] == 2:
+            X = np.column_stack([X, np.zeros(len(X))])
         self.X = X
-        self.phi = np.asarray(angles, dtype=float)
+        self.phi = np.asarray(angles, dtype=float).reshape(-1)
+        if self.phi.shape != (len(X) - 1,):
+            raise ValueError(f"angles must have shape (N,) = ({len(X) - 1},), got {self.phi.shape}")
         self.r = geometry.lengths(X)
         self.t = geometry.tangents(X)
         self.ell = float(self.r.sum())

@@ -1,26 +1,36 @@
 """Stability of an equilibrium: the Hessian of the Lagrangian on the null space of the
 active constraint Jacobian (second-order optimality conditions).
 
-The reduced Hessian is taken against the discrete L² metric of the edge variables
-(mass ``h = L/N`` per variable), so its eigenvalues approximate those of the continuum
-second variation and do not drift with N.  For small NLPs it is formed densely on an
-orthonormal null-space basis; for large ones the smallest eigenvalues come from sparse
-shift-invert, each solve being one sparse LU of the (banded plus a few dense rows) KKT
-matrix, so a verdict costs O(N).
+The per-edge unit-vector constraints are removed analytically: at a feasible point the
+tangent space of ``|t| = 1`` (and of the frame ``|t| = |d| = 1, t·d = 0``) is spanned by
+infinitesimal rotations, an orthonormal basis known in closed form per edge.  On that
+basis the Hessian stays banded and only a few dense constraint rows remain (end
+positions, total length, gauge), so
+
+* the verdict is an exact inertia count (Sylvester/Haynsworth): the number of negative
+  reduced eigenvalues is ``neg(H₁ − σI) + neg(−A₁(H₁ − σI)⁻¹A₁ᵀ) − m₁``, with one sparse
+  symmetric-mode LU of the banded ``H₁`` — O(N);
+* the eigenvalues nearest zero come from shift-invert on the KKT matrix of ``H₁``.
+
+The reduced Hessian is taken against the discrete L² metric of the edge variables (mass
+``h = L/N`` per variable), so its eigenvalues approximate those of the continuum second
+variation and do not drift with N.  Small problems are solved densely.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-#: |λ_min| below this (nondimensional, B = L = 1) is reported as ``degenerate``
+#: |λ| below this (nondimensional, B = L = 1) counts as zero: ``degenerate``
 DEGENERATE_TOL = 1e-6
-DENSE_LIMIT = 40
+#: reduced problems up to this size are solved densely
+DENSE_LIMIT = 60
+#: more remaining constraint rows than this: no Schur complement, eigenvalues only
+SCHUR_LIMIT = 64
 
 
 @dataclass(frozen=True)
@@ -30,21 +40,25 @@ class Stability:
     Attributes
     ----------
     verdict : str
-        ``"unknown (<status>)"`` if the solve did not converge; else ``"stable"`` (all reduced eigenvalues > tol), ``"unstable"`` (one < −tol) or
-        ``"degenerate"`` (smallest within ±tol: a bifurcation, or a rigid-body mode).
+        ``"stable"`` (no reduced eigenvalue below +tol), ``"unstable"`` (one below −tol),
+        ``"degenerate"`` (the smallest within ±tol: a bifurcation, or a symmetry), or
+        ``"unknown (<status>)"`` if the solve did not converge.
     eigenvalues : (k,) array
-        Smallest eigenvalues of the reduced Hessian, ascending, nondimensional
-        (B = L = 1, per unit length of the L² metric).
+        Reduced-Hessian eigenvalues nearest zero, ascending; nondimensional (B = L = 1,
+        per unit length of the L² metric).
+    negative : int
+        Number of negative reduced eigenvalues (exact inertia count; −1 if unknown).
     modes : (k, N+1, 3) array
         Node displacements of the corresponding modes (max norm 1), in units of L.
     vectors : (k, n) array
         The modes in NLP variables.
     method : str
-        ``"dense"`` or ``"shift-invert"``.
+        ``"dense"``, ``"inertia+shift-invert"`` or ``"shift-invert"``.
     """
 
     verdict: str
     eigenvalues: np.ndarray
+    negative: int
     modes: np.ndarray
     vectors: np.ndarray
     method: str
@@ -60,18 +74,70 @@ class Stability:
 
 def unavailable(status: str) -> Stability:
     """The verdict of a result that is not an equilibrium (the solve did not converge)."""
-    return Stability(f"unknown ({status})", np.array([np.nan]), np.zeros((0, 0, 3)),
+    return Stability(f"unknown ({status})", np.array([np.nan]), -1, np.zeros((0, 0, 3)),
                      np.zeros((0, 0)), "none")
 
 
+def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
+    """Orthonormal basis (n × n₁) of the tangent space of the per-edge unit constraints.
+
+    Framed edge (t, d): the rotations about t, d, d3 = t × d give (0, d3), (−d3, 0),
+    (d, −t)/√2.  Tangent-only edge: two unit vectors perpendicular to t.  Every other
+    variable: itself.
+    """
+    sl, n = nlp.slices, nlp.n_var
+    rows, cols, vals = [], [], []
+    col = 0
+    covered = np.zeros(n, dtype=bool)
+
+    def put(r, c, v):
+        rows.extend(r)
+        cols.extend(c)
+        vals.extend(v)
+
+    if "tangent" in sl:
+        it = np.arange(sl["tangent"].start, sl["tangent"].stop).reshape(-1, 3)
+        T = x[sl["tangent"]].reshape(-1, 3)
+        T = T / np.linalg.norm(T, axis=1)[:, None]
+        covered[it.reshape(-1)] = True
+        if "director" in sl:
+            idd = np.arange(sl["director"].start, sl["director"].stop).reshape(-1, 3)
+            D = x[sl["director"]].reshape(-1, 3)
+            D = D - np.sum(D * T, axis=1)[:, None] * T
+            D /= np.linalg.norm(D, axis=1)[:, None]
+            D3 = np.cross(T, D)
+            covered[idd.reshape(-1)] = True
+            for e in range(len(T)):
+                put(idd[e], [col] * 3, D3[e])                       # twist
+                put(it[e], [col + 1] * 3, -D3[e])                   # bend about d
+                put(it[e], [col + 2] * 3, D[e] / np.sqrt(2.0))      # bend about d3
+                put(idd[e], [col + 2] * 3, -T[e] / np.sqrt(2.0))
+                col += 3
+        else:
+            ref = np.where(np.abs(T[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+            U = ref - np.sum(ref * T, axis=1)[:, None] * T
+            U /= np.linalg.norm(U, axis=1)[:, None]
+            W = np.cross(T, U)
+            for e in range(len(T)):
+                put(it[e], [col] * 3, U[e])
+                put(it[e], [col + 1] * 3, W[e])
+                col += 2
+    for i in np.flatnonzero(~covered):
+        put([i], [col], [1.0])
+        col += 1
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, col))
+
+
 def _active_rows(nlp, x: np.ndarray, p: np.ndarray, J: sp.csr_matrix) -> sp.csr_matrix:
-    """Rows of the active constraints: equalities, active inequalities, active bounds."""
+    """Rows of the active constraints other than the unit-vector ones: equalities,
+    active inequalities and active bounds."""
     from .solve import _g_eval
     eq = np.isclose(nlp.lbg, nlp.ubg)
     active = eq.copy()
     if (~eq).any():
         g = _g_eval(nlp, x, p)
         active |= (np.abs(g - nlp.lbg) < 1e-8) | (np.abs(g - nlp.ubg) < 1e-8)
+    active[nlp.unit_rows] = False
     rows = [J[np.flatnonzero(active)]]
     bnd = np.flatnonzero((np.abs(x - nlp.lbx) < 1e-8) | (np.abs(x - nlp.ubx) < 1e-8))
     if bnd.size:
@@ -84,12 +150,32 @@ def _modes(nlp, p, x, vecs: np.ndarray) -> np.ndarray:
     """Node displacements of variable-space directions (finite difference of positions)."""
     base = nlp.unpack(x, p).positions
     out = []
-    scale = 1e-6
     for v in vecs:
-        d = (nlp.unpack(x + scale * v, p).positions - base) / scale
+        d = (nlp.unpack(x + 1e-6 * v, p).positions - base) / 1e-6
         m = np.max(np.linalg.norm(d, axis=1))
         out.append(d / m if m > 0 else d)
     return np.array(out)
+
+
+def _inertia_negative(H1: sp.spmatrix, A1: sp.spmatrix, shift: float):
+    """Number of eigenvalues below ``shift`` of H1 on null(A1), or None if unavailable."""
+    n, m = H1.shape[0], A1.shape[0]
+    if m > SCHUR_LIMIT:
+        return None
+    M = (H1 - shift * sp.eye(n)).tocsc()
+    try:
+        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+    except RuntimeError:  # exactly singular at this shift
+        return None
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return None  # off-diagonal pivoting: U is not D·Lᵀ, no inertia from it
+    neg = int(np.sum(lu.U.diagonal() < 0))
+    if m:
+        Ad = A1.toarray()
+        S = Ad @ lu.solve(Ad.T)
+        neg += int(np.sum(np.linalg.eigvalsh(-0.5 * (S + S.T)) < 0)) - np.linalg.matrix_rank(Ad)
+    return neg
 
 
 def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
@@ -105,40 +191,55 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
     k : int
         Number of eigenvalues to report.
     tol : float
-        Degeneracy threshold on the smallest eigenvalue.
+        Degeneracy threshold.
     """
     H, J = nlp.lagrangian_hessian()(x, p, lam_g)
     H = _to_scipy(H)
-    H = 0.5 * (H + H.T)
     J = _to_scipy(J).tocsr()
-    A = _active_rows(nlp, x, p, J)
-    n = H.shape[0]
+    Z = _local_basis(nlp, x)
     h = 1.0 / nlp.st.N
-    if n - A.shape[0] <= DENSE_LIMIT:
-        Ad = A.toarray()
-        Z = sla.null_space(Ad) if Ad.shape[0] else np.eye(n)
-        if Z.shape[1] == 0:
-            return Stability("stable", np.array([np.inf]), np.zeros((0, nlp.st.N + 1, 3)),
-                             np.zeros((0, n)), "dense")
-        w, V = np.linalg.eigh(Z.T @ (H @ Z) / h)
+    H1 = (Z.T @ (0.5 * (H + H.T)) @ Z).tocsc() / h
+    A1 = (_active_rows(nlp, x, p, J) @ Z).tocsr()
+    n1, m1 = H1.shape[0], A1.shape[0]
+    if n1 - m1 <= DENSE_LIMIT:
+        Ad = A1.toarray()
+        Zr = sla.null_space(Ad) if m1 else np.eye(n1)
+        w, V = np.linalg.eigh(Zr.T @ (H1 @ Zr))
+        neg = int(np.sum(w < -tol))
         kk = min(k, len(w))
-        w, vecs, method = w[:kk], (Z @ V[:, :kk]).T, "dense"
+        w, V1, method = w[:kk], (Zr @ V[:, :kk]), "dense"
     else:
-        w, vecs = _shift_invert(H / h, A, k)
-        method = "shift-invert"
+        neg = _inertia_negative(H1, A1, -tol)
+        w, V1 = _shift_invert(H1, A1, k)
+        method = "shift-invert" if neg is None else "inertia+shift-invert"
+        if neg is None:
+            neg = -1
+        elif neg > 0 and np.sum(w < -tol) < min(neg, k):
+            # negative eigenvalues far from zero: shift below all of them (found by the
+            # inertia count) and take the eigenvalues nearest that shift
+            low = -1.0
+            while (_inertia_negative(H1, A1, low) or 0) > 0 and low > -1e12:
+                low *= 10.0
+            w, V1 = _shift_invert(H1, A1, k, sigma=low)
     order = np.argsort(w)
-    w, vecs = w[order], vecs[order]
-    verdict = "unstable" if w[0] < -tol else "degenerate" if w[0] <= tol else "stable"
-    return Stability(verdict, w, _modes(nlp, p, x, vecs), vecs, method)
+    w, V1 = w[order], V1[:, order]
+    vecs = (Z @ V1).T
+    if neg > 0 or (neg < 0 and w[0] < -tol):
+        verdict = "unstable"
+    elif w[0] <= tol:
+        verdict = "degenerate"
+    else:
+        verdict = "stable"
+    return Stability(verdict, w, neg, _modes(nlp, p, x, vecs), vecs, method)
 
 
-def _shift_invert(H: sp.spmatrix, A: sp.spmatrix, k: int, sigma: float = -1.0):
-    """Eigenvalues of H on null(A) nearest ``sigma`` by shift-invert on the KKT matrix.
+def _shift_invert(H: sp.spmatrix, A: sp.spmatrix, k: int, sigma: float = -1e-3):
+    """The ``k`` eigenvalues of H on null(A) nearest ``sigma`` (both sides).
 
     ``OPinv b`` is the primal part of ``[[H − σI, Aᵀ], [A, 0]]⁻¹ [b; 0]``, i.e.
     ``Z (Zᵀ(H − σI)Z)⁻¹ Zᵀ b`` for an orthonormal null-space basis ``Z``: symmetric, zero
-    on range(Aᵀ), with eigenvalues ``1/(λ − σ)`` on null(A).  One sparse LU (banded plus a
-    few dense rows, fill-reducing ordering) serves every iteration.
+    on range(Aᵀ), with eigenvalues ``1/(λ − σ)`` on null(A); its largest in magnitude
+    are the eigenvalues nearest σ.  One sparse LU serves every iteration.
     """
     n, m = H.shape[0], A.shape[0]
     K = sp.bmat([[H - sigma * sp.eye(n), A.T], [A, None]], format="csc")
@@ -149,15 +250,13 @@ def _shift_invert(H: sp.spmatrix, A: sp.spmatrix, k: int, sigma: float = -1.0):
         return lu.solve(np.concatenate([b, zeros]))[:n]
 
     Oi = spla.LinearOperator((n, n), matvec=opinv, dtype=float)
-    # ARPACK in shift-invert mode iterates with OPinv only; A is a placeholder
     v0 = opinv(np.random.default_rng(0).standard_normal(n))
-    w, V = spla.eigsh(Oi, k=min(k, n - m - 1), sigma=sigma, OPinv=Oi, which="LM", v0=v0,
-                      tol=1e-10)
-    return w, V.T
+    nu, V = spla.eigsh(Oi, k=min(k, n - m - 1), which="LM", v0=v0, tol=1e-12)
+    return sigma + 1.0 / nu, V
 
 
 def _to_scipy(M) -> sp.csc_matrix:
     """A CasADi DM (sparse) as a scipy CSC matrix."""
-    sp_ = M.sparsity()
-    colind, row = np.array(sp_.colind()), np.array(sp_.row())
-    return sp.csc_matrix((np.array(M.nonzeros()), row, colind), shape=M.shape)
+    spy = M.sparsity()
+    return sp.csc_matrix((np.array(M.nonzeros()), np.array(spy.row()), np.array(spy.colind())),
+                         shape=M.shape)
