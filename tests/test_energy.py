@@ -518,9 +518,6 @@ def test_discrete_energy_validation():
     np.testing.assert_allclose(E.total, E.bending + E.twist, rtol=1e-15)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="discrete_energy validates positions but not angles: NaN/inf "
-                          "angles silently give F_tor = nan/inf (reported with a patch)")
 def test_discrete_energy_rejects_nonfinite_angles():
     X = random_polygon(np.random.default_rng(701), 5)
     for bad in (np.nan, np.inf):
