@@ -4,8 +4,10 @@ The discrete energy of Dondl, Hounkpe & Jesenko (Γ-convergence of a discrete Ki
 rod energy) is built symbolically in CasADi and minimised by IPOPT under hard
 constraints (clamped frames, length).
 """
+from .compare import Comparison, compare
 from .continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
 from .energy import DiscreteEnergy, discrete_energy
+from .problems import Problem, problem, problem_names
 from .result import Reaction, Result, Stats
 from .scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
 from .solve import solve
@@ -15,6 +17,7 @@ __all__ = [
     "Rod", "Scene", "Ring", "Clamp", "Pin", "Free", "UniformLoad",
     "solve", "Result", "Reaction", "Stats", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
+    "problem", "problem_names", "Problem", "compare", "Comparison",
     "continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",
 ]
 __version__ = "0.1.0"

@@ -1,66 +1,161 @@
-"""Command line: ``rodopt solve`` (more commands arrive with the named problems)."""
+"""Command line: ``rodopt list | solve | convergence``.
+
+Exit codes: 0 success, 1 a solve did not converge, 2 bad input (a clear message on stderr).
+"""
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from typing import Optional
 
 import numpy as np
 
-from . import solve as _solve
-from .scene import Clamp, Free, Rod, Scene
+DEFAULT_PROBLEM = "cantilever-tip-load"
 
-EPILOG_SOLVE = """example:
-  rodopt solve --N 200 --alpha 2      # cantilever, tip load P = alpha·B/L² downwards
-  rodopt solve --json
-"""
-
-
-def default_scene(alpha: float = 2.0) -> Scene:
-    """The built-in default: a unit cantilever (L = B = 1) under a downward tip load α."""
-    return Scene(Rod(length=1.0, bending=1.0, twisting=1.0),
-                 start=Clamp(position=(0, 0, 0), tangent=(1, 0, 0), normal=(0, 0, 1)),
-                 end=Free(force=(0.0, -alpha, 0.0)))
+EXAMPLES = {
+    "list": "example:\n  rodopt list\n  rodopt list --json\n",
+    "solve": ("examples:\n  rodopt solve                                  # default: cantilever-tip-load\n"
+              "  rodopt solve euler-pinned --N 400 --set delta=0.5\n"
+              "  rodopt solve cantilever-tip-load --set alpha=10 --json\n"
+              "  rodopt solve path/to/my-problem.toml\n"),
+    "convergence": ("examples:\n  rodopt convergence cantilever-tip-load\n"
+                    "  rodopt convergence euler-clamped --Ns 20,40,80,160 --json\n"),
+}
 
 
-def _report(res) -> dict:
-    return {"status": res.status, "success": res.success, "message": res.message,
-            "N": res.N, "energy": res.energy, "bending_energy": res.bending_energy,
-            "twist_energy": res.twist_energy, "tip": res.tip.tolist(),
-            "reactions": {k: {"force": v.force.tolist(), "moment": v.moment.tolist()}
-                          for k, v in res.reactions.items()},
-            "iterations": res.stats.iterations, "build_seconds": res.stats.build_seconds,
-            "solve_seconds": res.stats.solve_seconds, "model": res.stats.model,
-            "variables": res.stats.variables, "constraints": res.stats.constraints}
+def _parse_sets(items: Optional[list]) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set expects key=value, got {item!r}")
+        k, v = item.split("=", 1)
+        try:
+            out[k.strip()] = float(v)
+        except ValueError:
+            raise ValueError(f"--set {k.strip()}: expected a number, got {v!r}") from None
+    return out
+
+
+def _solve_options(args) -> dict:
+    opts = {}
+    for k in ("length_mode", "variant", "clamp"):
+        v = getattr(args, k, None)
+        if v is not None:
+            opts[k] = v
+    if getattr(args, "verbose", False):
+        opts["verbose"] = True
+    return opts
+
+
+def result_record(res, cmp=None) -> dict:
+    """A JSON-friendly summary of a result (and its comparison with a reference)."""
+    rec = {"status": res.status, "success": res.success, "message": res.message, "N": res.N,
+           "energy": res.energy, "bending_energy": res.bending_energy,
+           "twist_energy": res.twist_energy, "tip": res.tip.tolist(),
+           "reactions": {k: {"force": v.force.tolist(), "moment": v.moment.tolist()}
+                         for k, v in res.reactions.items()},
+           "iterations": res.stats.iterations, "build_seconds": res.stats.build_seconds,
+           "solve_seconds": res.stats.solve_seconds, "model": res.stats.model,
+           "variables": res.stats.variables, "constraints": res.stats.constraints}
+    if cmp is not None:
+        rec["errors"] = cmp.as_dict()
+    return rec
+
+
+def cmd_list(args) -> int:
+    from .problems import load_problem, problem_names
+    rows = [(n, load_problem(n).description) for n in problem_names()]
+    if args.json:
+        print(json.dumps([{"name": n, "description": d} for n, d in rows], indent=2))
+    else:
+        w = max(len(n) for n, _ in rows)
+        for n, d in rows:
+            print(f"{n:<{w}}  {d}")
+    return 0
 
 
 def cmd_solve(args) -> int:
-    res = _solve(default_scene(args.alpha), N=args.N, verbose=args.verbose)
-    rep = _report(res)
+    from .problems import load_problem
+    prob = load_problem(args.name, **_parse_sets(args.set))
+    res = prob.solve(args.N, **_solve_options(args))
+    cmp = prob.compare(res) if prob.reference is not None and res.success else None
     if args.json:
-        print(json.dumps(rep, indent=2))
-    else:
-        print(f"cantilever, tip load alpha = {args.alpha:g}, N = {res.N}")
-        print(f"  status     {res.status}: {res.message}")
-        print(f"  energy     {res.energy:.12g}  (bending {res.bending_energy:.12g})")
-        print(f"  tip        ({res.tip[0]:.12f}, {res.tip[1]:.12f})")
-        print(f"  IPOPT      {res.stats.iterations} iterations, build {res.stats.build_seconds*1e3:.1f} ms, "
-              f"solve {res.stats.solve_seconds*1e3:.1f} ms")
-        print(f"  model      {res.stats.model}, {res.stats.variables} variables, "
-              f"{res.stats.constraints} constraints")
+        print(json.dumps({"problem": prob.name, **result_record(res, cmp)}, indent=2))
+        return 0 if res.success else 1
+    print(f"{prob.name}: {prob.description}")
+    if prob.parameters:
+        print("  parameters " + ", ".join(f"{k}={v:g}" for k, v in prob.parameters.items()))
+    print(f"  status     {res.status}: {res.message}")
+    print(f"  energy     {res.energy:.12g}  (bending {res.bending_energy:.6g}, twist {res.twist_energy:.6g})")
+    print(f"  tip        ({res.tip[0]:.10f}, {res.tip[1]:.10f}, {res.tip[2]:.10f})")
+    for name, r in res.reactions.items():
+        print(f"  reaction   {name}: force {np.array2string(r.force, precision=6)}, "
+              f"moment {np.array2string(r.moment, precision=6)}")
+    if cmp is not None:
+        print(f"  vs reference: energy {cmp.energy_error:.3e}, shape (max over nodes) "
+              f"{cmp.shape_error:.3e}, tip {cmp.tip_error:.3e}")
+        for k, v in cmp.reaction_errors.items():
+            print(f"                reaction {k} {v:.3e}")
+    st = res.stats
+    print(f"  IPOPT      {st.iterations} iterations, build {st.build_seconds * 1e3:.1f} ms, "
+          f"solve {st.solve_seconds * 1e3:.1f} ms")
+    print(f"  model      {st.model} ({st.length_mode} edges, clamp {st.clamp}), "
+          f"{st.variables} variables, {st.constraints} constraints, N = {res.N}")
     return 0 if res.success else 1
 
 
+def cmd_convergence(args) -> int:
+    from .convergence import convergence_table
+    from .problems import load_problem
+    prob = load_problem(args.name, **_parse_sets(args.set))
+    Ns = [int(n) for n in args.Ns.split(",")] if args.Ns else None
+    table = convergence_table(prob, Ns, progress=not args.json, **_solve_options(args))
+    if args.json:
+        print(json.dumps(table.as_dict(), indent=2))
+    else:
+        print(table.render())
+    if args.plot:
+        from .plotting import plot_convergence
+        plot_convergence(table, args.plot)
+        if not args.json:
+            print(f"wrote {args.plot}")
+    return 0 if table.all_success else 1
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a problem parameter (repeatable)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--verbose", action="store_true", help="show IPOPT's log")
+    p.add_argument("--length-mode", dest="length_mode", choices=("equal", "total", "penalty"))
+    p.add_argument("--variant", choices=("sin", "tan"), help="bending term (paper: sin)")
+    p.add_argument("--clamp", choices=("node", "edge"), help="clamp form (default node)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rodopt", description="Equilibria of elastic Kirchhoff rods.")
+    p = argparse.ArgumentParser(prog="rodopt", description="Equilibria of elastic Kirchhoff rods "
+                                "from the discrete energy of Dondl, Hounkpe & Jesenko, by IPOPT.")
     sub = p.add_subparsers(dest="command")
-    s = sub.add_parser("solve", help="solve the default cantilever", epilog=EPILOG_SOLVE,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    s.add_argument("--N", type=int, default=200, help="number of edges (default 200)")
-    s.add_argument("--alpha", type=float, default=2.0, help="tip load PL²/B (default 2)")
+    fmt = argparse.RawDescriptionHelpFormatter
+    s = sub.add_parser("list", help="list the named problems", epilog=EXAMPLES["list"],
+                       formatter_class=fmt)
     s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.add_argument("--verbose", action="store_true", help="show IPOPT's log")
+    s.set_defaults(func=cmd_list)
+    s = sub.add_parser("solve", help="solve a named problem and compare with its reference",
+                       epilog=EXAMPLES["solve"], formatter_class=fmt)
+    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
+                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
+    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+    _common(s)
     s.set_defaults(func=cmd_solve)
+    s = sub.add_parser("convergence", help="errors against the reference over a sequence of N",
+                       epilog=EXAMPLES["convergence"], formatter_class=fmt)
+    s.add_argument("name", help="problem name or .toml path")
+    s.add_argument("--Ns", help="comma-separated N values (default 25,50,100,200,400)")
+    s.add_argument("--plot", metavar="PNG", help="also write a log-log plot")
+    _common(s)
+    s.set_defaults(func=cmd_convergence)
     return p
 
 
@@ -68,12 +163,16 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
-        args = parser.parse_args(["solve"] + list(argv or sys.argv[1:]))
+        parser.print_help()
+        return 2
     try:
         return args.func(args)
     except ValueError as exc:
         print(f"rodopt: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("rodopt: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

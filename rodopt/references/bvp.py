@@ -9,11 +9,12 @@ per length:
     m' = n_x sin theta - n_y cos theta      (m' + (u' x n)_z = 0),
     n' = -q,
 
-augmented by ``U' = m^2 / 2B`` (bending energy) and ``X' = x, Y' = y`` (for the work of
-``q``), all integrated in units of ``L`` and ``B``. Each end is a :class:`Clamp`
+with the bending energy ``int m^2 / 2B`` and ``int u ds`` (the work of ``q``) by
+quadrature, all in units of ``L`` and ``B``. Each end is a :class:`Clamp`
 (position and angle), a :class:`Pin` (position, zero moment) or, at ``s = L``, a
 :class:`FreeEnd` (dead force and moment). The constant (or, with ``q``, linear) internal
-force is carried as two states, which is equivalent to solve_bvp parameters.
+force ``n(s) = n(0) - q s`` enters through its two unknown start values, solve_bvp
+parameters.
 
 :func:`solve_planar_bvp` collocates (solve_bvp, ``tol <= 1e-10``); :func:`shoot_planar` is
 the independent second method (``solve_ivp`` DOP853 at ``rtol = atol = 1e-12`` and
@@ -84,7 +85,11 @@ _KIND = {Clamp: "clamp", Pin: "pin", FreeEnd: "free"}
 
 
 class _Problem:
-    """The nondimensional problem (lengths / L, moments L / B, forces L^2 / B)."""
+    """The nondimensional problem (lengths / L, moments L / B, forces L^2 / B).
+
+    States ``y = (x, y, theta, m)``; the internal force ``n(s) = p - q s`` is linear, with
+    ``p = n(0)`` the two unknown parameters.
+    """
 
     def __init__(self, start: Support, end: Support, L: float, B: float, q: ArrayLike):
         if not isinstance(start, (Clamp, Pin)):
@@ -95,89 +100,111 @@ class _Problem:
         self.start, self.end = start, end
         self.q = np.array(_pair("q", q)) * L**3 / B
         self.p0 = np.array(start.position) / L
-        self.scale = np.array([L, L, 1.0, B / L, B / L**2, B / L**2, B / L, L**2, L**2])
         if isinstance(end, FreeEnd):
             self.f_end = np.array(end.force) * L**2 / B
             self.m_end = end.moment * L / B
         else:
             self.pL = np.array(end.position) / L
 
-    def rhs(self, s: Array, y: Array) -> Array:
-        c, sn = np.cos(y[2]), np.sin(y[2])
-        one = np.ones_like(y[0])
-        return np.array([c, sn, y[3], y[4] * sn - y[5] * c, -self.q[0] * one,
-                         -self.q[1] * one, 0.5 * y[3] ** 2, y[0], y[1]])
+    def force(self, s: Array, p: Array) -> tuple[Array, Array]:
+        return p[0] - self.q[0] * s, p[1] - self.q[1] * s
 
-    def jac(self, s: Array, y: Array) -> Array:
+    def rhs(self, s: Array, y: Array, p: Array) -> Array:
         c, sn = np.cos(y[2]), np.sin(y[2])
-        J = np.zeros((9, 9) + np.shape(y[0]))
-        J[0, 2], J[1, 2], J[2, 3] = -sn, c, 1.0
-        J[3, 2], J[3, 4], J[3, 5] = y[4] * c + y[5] * sn, sn, -c
-        J[6, 3], J[7, 0], J[8, 1] = y[3], 1.0, 1.0
-        return J
+        nx, ny = self.force(s, p)
+        return np.array([c, sn, y[3], nx * sn - ny * c])
+
+    def jac(self, s: Array, y: Array, p: Array) -> tuple[Array, Array]:
+        c, sn = np.cos(y[2]), np.sin(y[2])
+        nx, ny = self.force(s, p)
+        J = np.zeros((4, 4) + np.shape(s))
+        J[0, 2], J[1, 2], J[2, 3], J[3, 2] = -sn, c, 1.0, nx * c + ny * sn
+        Jp = np.zeros((4, 2) + np.shape(s))
+        Jp[3, 0], Jp[3, 1] = sn, -c
+        return J, Jp
+
+    def ivp_rhs(self, s: float, y: Array, p: Array) -> Array:
+        """``rhs`` augmented by ``U' = m^2/2``, ``X' = x``, ``Y' = y``."""
+        return np.concatenate([self.rhs(s, y[:4], p), [0.5 * y[3] ** 2, y[0], y[1]]])
+
+    def _end_rows(self) -> list[int]:
+        if isinstance(self.end, FreeEnd):
+            return [3]
+        return [0, 1, 2 if isinstance(self.end, Clamp) else 3]
 
     def start_residual(self, ya: Array) -> list[float]:
         last = ya[2] - self.start.angle if isinstance(self.start, Clamp) else ya[3]
-        return [ya[0] - self.p0[0], ya[1] - self.p0[1], last, ya[6], ya[7], ya[8]]
+        return [ya[0] - self.p0[0], ya[1] - self.p0[1], last]
 
-    def end_residual(self, yb: Array) -> list[float]:
+    def end_residual(self, yb: Array, p: Array) -> list[float]:
         if isinstance(self.end, FreeEnd):
-            return [yb[3] - self.m_end, yb[4] - self.f_end[0], yb[5] - self.f_end[1]]
+            nx, ny = self.force(1.0, p)
+            return [yb[3] - self.m_end, nx - self.f_end[0], ny - self.f_end[1]]
         last = yb[2] - self.end.angle if isinstance(self.end, Clamp) else yb[3]
         return [yb[0] - self.pL[0], yb[1] - self.pL[1], last]
 
-    def bc(self, ya: Array, yb: Array) -> Array:
-        return np.array(self.start_residual(ya) + self.end_residual(yb))
+    def bc(self, ya: Array, yb: Array, p: Array) -> Array:
+        return np.array(self.start_residual(ya) + self.end_residual(yb, p))
 
-    def bc_jac(self, ya: Array, yb: Array) -> tuple[Array, Array]:
-        Ja, Jb = np.zeros((9, 9)), np.zeros((9, 9))
+    def bc_jac(self, ya: Array, yb: Array, p: Array) -> tuple[Array, Array, Array]:
+        Ja, Jb, Jp = np.zeros((6, 4)), np.zeros((6, 4)), np.zeros((6, 2))
         Ja[0, 0] = Ja[1, 1] = 1.0
         Ja[2, 2 if isinstance(self.start, Clamp) else 3] = 1.0
-        Ja[3, 6] = Ja[4, 7] = Ja[5, 8] = 1.0
-        rows = [3, 4, 5] if isinstance(self.end, FreeEnd) else [0, 1, 2 if isinstance(self.end, Clamp) else 3]
-        for i, j in enumerate(rows):
-            Jb[6 + i, j] = 1.0
-        return Ja, Jb
+        for i, j in enumerate(self._end_rows()):
+            Jb[3 + i, j] = 1.0
+        if isinstance(self.end, FreeEnd):
+            Jp[4, 0] = Jp[5, 1] = 1.0
+        return Ja, Jb, Jp
 
-    def initial_state(self, unknowns: Array) -> Array:
-        """Start state from the three unknowns (m0 or theta0, n_x0, n_y0), nondimensional."""
-        if isinstance(self.start, Clamp):
-            th, m0 = self.start.angle, unknowns[0]
-        else:
-            th, m0 = unknowns[0], 0.0
-        return np.array([self.p0[0], self.p0[1], th, m0, unknowns[1], unknowns[2], 0, 0, 0])
+    def initial_state(self, z: Array) -> Array:
+        """Augmented start state from the unknowns ``z = (m0 or theta0, n_x0, n_y0)``."""
+        th, m0 = (self.start.angle, z[0]) if isinstance(self.start, Clamp) else (z[0], 0.0)
+        return np.array([self.p0[0], self.p0[1], th, m0, 0.0, 0.0, 0.0])
 
-    def build(self, y_of_s: Callable[[Array], Array], method: str, diagnostics: dict) -> PlanarSolution:
-        """Dimensional :class:`PlanarSolution` from the nondimensional state ``y_of_s``."""
-        L, B, sc = self.L, self.B, self.scale
+    def build(self, y_of_s: Callable[[Array], Array], p: Array, integrals: Array,
+              method: str, diagnostics: dict) -> PlanarSolution:
+        """Dimensional :class:`PlanarSolution` from the nondimensional solution.
+
+        ``y_of_s`` maps s / L to the states (4, n); ``integrals`` = (U, X, Y) at s = L.
+        """
+        L, B = self.L, self.B
+        sc = np.array([L, L, 1.0, B / L])
         y = lambda s: y_of_s(np.asarray(s) / L) * sc[:, None]  # noqa: E731
+        force = lambda s: np.column_stack(self.force(np.asarray(s) / L, p)) * B / L**2  # noqa: E731
         ya, yb = y(np.array([0.0]))[:, 0], y(np.array([L]))[:, 0]
-        q = self.q * B / L**3
-        work = q @ yb[7:9]
-        supports = {"start": (-ya[4:6], [0.0, 0.0, -ya[3]])}
+        na, nb = force([0.0])[0], force([L])[0]
+        bend = integrals[0] * B / L
+        work = (self.q * B / L**3) @ (integrals[1:3] * L**2)
+        supports = {"start": (-na, [0.0, 0.0, -ya[3]])}
         if isinstance(self.end, FreeEnd):
             work += np.dot(self.end.force, yb[0:2]) + self.end.moment * yb[2]
         else:
-            supports["end"] = (yb[4:6], [0.0, 0.0, yb[3]])
+            supports["end"] = (nb, [0.0, 0.0, yb[3]])
         return PlanarSolution(
-            L=L, B=B, energy=float(yb[6] - work), bending_energy=float(yb[6]),
+            L=L, B=B, energy=float(bend - work), bending_energy=float(bend),
             load_work=float(work), tip=frozen([yb[0], yb[1], 0.0]), tip_angle=float(yb[2]),
             reactions=make_reactions(**supports),
             supports=(_KIND[type(self.start)], _KIND[type(self.end)]),
             source=SOURCE, method=method, diagnostics=MappingProxyType(diagnostics),
             _angle=lambda s: y(s)[2], _curvature=lambda s: y(s)[3] / B,
-            _position=lambda s: y(s)[0:2].T, _force=lambda s: y(s)[4:6].T,
+            _position=lambda s: y(s)[0:2].T, _force=force,
         )
 
 
-def _guess_state(prob: _Problem, s: Array, theta: Array, force0: Array) -> Array:
+def _guess_state(prob: _Problem, s: Array, theta: Array) -> Array:
     x = prob.p0[0] + cumulative_trapezoid(np.cos(theta), s, initial=0.0)
     y = prob.p0[1] + cumulative_trapezoid(np.sin(theta), s, initial=0.0)
-    m = np.gradient(theta, s)
-    n = force0[:, None] - prob.q[:, None] * s
-    U = cumulative_trapezoid(0.5 * m**2, s, initial=0.0)
-    X, Y = cumulative_trapezoid(x, s, initial=0.0), cumulative_trapezoid(y, s, initial=0.0)
-    return np.vstack([x, y, theta, m, n, U, X, Y])
+    return np.vstack([x, y, theta, np.gradient(theta, s)])
+
+
+def _integrals(sol: Callable[[Array], Array], mesh: Array) -> Array:
+    """``(int m^2/2, int x, int y)`` over [0, 1] by 5-point Gauss–Legendre per mesh cell."""
+    g, wg = np.polynomial.legendre.leggauss(5)
+    h = np.diff(mesh)
+    s = (mesh[:-1, None] + 0.5 * h[:, None] * (g + 1.0)).ravel()
+    w = (0.5 * h[:, None] * wg).ravel()
+    y = sol(s)
+    return np.array([w @ (0.5 * y[3] ** 2), w @ y[0], w @ y[1]])
 
 
 def solve_planar_bvp(
@@ -233,14 +260,18 @@ def solve_planar_bvp(
         if theta.shape != s.shape or not np.all(np.isfinite(theta)):
             raise ValueError("theta_guess(s) must return finite angles of the shape of s")
     f0 = np.array(_pair("force_guess", force_guess)) * prob.L**2 / prob.B
-    res = solve_bvp(prob.rhs, prob.bc, s, _guess_state(prob, s, theta, f0),
-                    fun_jac=prob.jac, bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2,
-                    max_nodes=max_nodes)
+    # A coarse solve first: Newton far from the solution at tol 1e-10 refines the mesh
+    # needlessly (often past max_nodes); the tight solve then starts next to the answer.
+    res = solve_bvp(prob.rhs, prob.bc, s, _guess_state(prob, s, theta), p=f0,
+                    fun_jac=prob.jac, bc_jac=prob.bc_jac, tol=max(tol, 1e-5), max_nodes=max_nodes)
+    if res.status == 0 and tol < 1e-5:
+        res = solve_bvp(prob.rhs, prob.bc, res.x, res.y, p=res.p, fun_jac=prob.jac,
+                        bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2, max_nodes=max_nodes)
     if res.status != 0:
         raise RuntimeError(f"solve_bvp did not converge (status {res.status}): {res.message}")
     diag = {"nodes": float(len(res.x)), "max_rms_residual": float(np.max(res.rms_residuals)),
             "niter": float(res.niter)}
-    return prob.build(res.sol, "solve_bvp", diag)
+    return prob.build(res.sol, res.p, _integrals(res.sol, res.x), "solve_bvp", diag)
 
 
 def shoot_planar(
@@ -281,14 +312,14 @@ def shoot_planar(
     z0 = z0 * np.array([1.0 if isinstance(start, Pin) else L / B, L**2 / B, L**2 / B])
 
     def integrate(z: Array, dense: bool = False):
-        return solve_ivp(prob.rhs, (0.0, 1.0), prob.initial_state(z), method="DOP853",
-                         rtol=rtol, atol=rtol, dense_output=dense)
+        return solve_ivp(prob.ivp_rhs, (0.0, 1.0), prob.initial_state(z), method="DOP853",
+                         rtol=rtol, atol=rtol, dense_output=dense, args=(z[1:],))
 
-    sol = root(lambda z: prob.end_residual(integrate(z).y[:, -1]), z0, method="hybr",
+    sol = root(lambda z: prob.end_residual(integrate(z).y[:, -1], z[1:]), z0, method="hybr",
                options={"xtol": 1e-14})
     resid = np.max(np.abs(sol.fun))
     if not sol.success and resid > 1e-11:
         raise RuntimeError(f"shooting did not converge (residual {resid:.2e}): {sol.message}")
     ivp = integrate(sol.x, dense=True)
-    return prob.build(lambda s: ivp.sol(np.asarray(s)), "shooting",
-                      {"end_residual": float(resid), "nfev": float(sol.nfev)})
+    return prob.build(lambda s: ivp.sol(np.asarray(s))[:4], sol.x[1:], ivp.y[4:, -1],
+                      "shooting", {"end_residual": float(resid), "nfev": float(sol.nfev)})

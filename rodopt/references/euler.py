@@ -108,19 +108,11 @@ def _strut(delta: float, L: float, B: float, clamped: bool, method: str) -> Eule
     end = (L - delta * L, 0.0)
     bc = "clamped" if clamped else "pinned"
     if method == "solve_bvp":
-        amp = min(2.0 * math.sqrt(delta), 2.6)
-        p_guess = euler_critical_load(bc, L, B) * (1.0 + delta / 2.0)
-        if clamped:
-            sol = solve_planar_bvp(Clamp(), Clamp(end, 0.0), L, B, force_guess=(-p_guess, 0.0),
-                                   theta_guess=lambda s: amp * np.sin(2.0 * np.pi * s / L))
-        else:
-            sol = solve_planar_bvp(Pin(), Pin(end), L, B, force_guess=(-p_guess, 0.0),
-                                   theta_guess=lambda s: amp * np.cos(np.pi * s / L))
+        sol = _strut_bvp(delta, L, B, clamped)
         base = {f.name: getattr(sol, f.name) for f in fields(PlanarSolution)}
-        th = sol.angle(np.linspace(0.0, L, 2001))
         return EulerStrut(**base, delta=delta, load=-float(sol.internal_force([0.0])[0, 0]),
-                          critical_load=euler_critical_load(bc, L, B), end_angle=float(th[0]),
-                          max_angle=float(th.max()),
+                          critical_load=euler_critical_load(bc, L, B),
+                          end_angle=float(sol.angle([0.0])[0]), max_angle=_max_angle(sol),
                           midspan_deflection=float(sol.shape([L / 2])[0, 1]))
     if method != "elliptic":
         raise ValueError(f"method must be 'elliptic' or 'solve_bvp', got {method!r}")
@@ -145,6 +137,35 @@ def _strut(delta: float, L: float, B: float, clamped: bool, method: str) -> Eule
         _angle=el.angle, _curvature=el.curvature, _position=el.position,
         _force=lambda s: np.tile(n, (len(s), 1)),
     )
+
+
+def _max_angle(sol: PlanarSolution) -> float:
+    """Largest tangent angle: at an end, or where the curvature vanishes (brentq)."""
+    s = np.linspace(0.0, sol.L, 401)
+    i = int(np.argmax(sol.angle(s)))
+    if i in (0, len(s) - 1):
+        return float(sol.angle([s[i]])[0])
+    root = brentq(lambda x: sol.curvature([x])[0], s[i - 1], s[i + 1], xtol=1e-15)
+    return float(sol.angle([root])[0])
+
+
+def _strut_bvp(delta: float, L: float, B: float, clamped: bool) -> PlanarSolution:
+    # Guess the small-deflection mode (amplitude 2 sqrt(delta)) and continue in delta in
+    # steps of <= 0.2 beyond 0.5, each solve starting from the previous shape and force.
+    bc = "clamped" if clamped else "pinned"
+    amp = 2.0 * math.sqrt(min(delta, 0.5))
+    if clamped:
+        theta = lambda s: amp * np.sin(2.0 * np.pi * s / L)  # noqa: E731
+    else:
+        theta = lambda s: amp * np.cos(np.pi * s / L)  # noqa: E731
+    force = (-euler_critical_load(bc, L, B) * (1.0 + min(delta, 0.5) / 2.0), 0.0)
+    steps = [delta] if delta <= 0.5 else np.linspace(0.5, delta, math.ceil((delta - 0.5) / 0.2) + 1)
+    for d in steps:
+        end = (L - d * L, 0.0)
+        start, stop = (Clamp(), Clamp(end, 0.0)) if clamped else (Pin(), Pin(end))
+        sol = solve_planar_bvp(start, stop, L, B, theta_guess=theta, force_guess=force)
+        theta, force = sol.angle, sol.internal_force([0.0])[0, :2]
+    return sol
 
 
 def euler_pinned(delta: float, L: float = 1.0, B: float = 1.0, method: str = "elliptic") -> EulerStrut:

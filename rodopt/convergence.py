@@ -1,0 +1,103 @@
+"""Errors against the continuum reference over a sequence of N, with fitted orders."""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+DEFAULT_NS = (25, 50, 100, 200, 400)
+QUANTITIES = ("energy", "shape", "tip", "reaction")
+
+
+def fitted_order(Ns: Sequence[int], errors: Sequence[float]) -> float:
+    """Minus the least-squares slope of log(error) against log(N) (nan if < 2 points)."""
+    e = np.asarray(errors, float)
+    n = np.asarray(Ns, float)
+    ok = np.isfinite(e) & (e > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return -float(np.polyfit(np.log(n[ok]), np.log(e[ok]), 1)[0])
+
+
+@dataclass
+class ConvergenceTable:
+    """Errors of one problem at several N.
+
+    Attributes
+    ----------
+    problem : str
+    Ns : list of int
+    errors : dict
+        ``"energy" | "shape" | "tip" | "reaction"`` → list of errors (reaction: the largest
+        force/moment difference over the supports).
+    iterations, seconds : list
+        IPOPT iterations and solve seconds per N.
+    statuses : list of str
+    orders : dict
+        Fitted order per quantity.
+    """
+
+    problem: str
+    Ns: list
+    errors: dict
+    iterations: list
+    seconds: list
+    statuses: list
+    orders: dict = field(default_factory=dict)
+
+    @property
+    def all_success(self) -> bool:
+        return all(s == "converged" for s in self.statuses)
+
+    def as_dict(self) -> dict:
+        return {"problem": self.problem, "Ns": self.Ns, "errors": self.errors,
+                "orders": self.orders, "iterations": self.iterations,
+                "seconds": self.seconds, "statuses": self.statuses}
+
+    def render(self, markdown: bool = False) -> str:
+        head = ["N", "energy err", "shape err", "tip err", "reaction err", "iter", "solve s", "status"]
+        rows = []
+        for i, N in enumerate(self.Ns):
+            rows.append([str(N)] + [f"{self.errors[q][i]:.3e}" for q in QUANTITIES]
+                        + [str(self.iterations[i]), f"{self.seconds[i]:.4f}", self.statuses[i]])
+        rows.append(["order"] + [f"{self.orders[q]:.2f}" for q in QUANTITIES] + ["", "", ""])
+        if markdown:
+            lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            lines += ["| " + " | ".join(r) + " |" for r in rows]
+            return "\n".join(lines)
+        w = [max(len(head[j]), *(len(r[j]) for r in rows)) for j in range(len(head))]
+        fmt = lambda r: "  ".join(c.rjust(w[j]) for j, c in enumerate(r))
+        return "\n".join([f"{self.problem}", fmt(head)] + [fmt(r) for r in rows])
+
+
+def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: bool = False,
+                      **solve_options) -> ConvergenceTable:
+    """Solve ``problem`` (a ``rodopt.problems.Problem``) at each N and compare."""
+    Ns = list(Ns or DEFAULT_NS)
+    errs = {q: [] for q in QUANTITIES}
+    its, secs, stats = [], [], []
+    t0 = time.perf_counter()
+    for i, N in enumerate(Ns):
+        res = problem.solve(N, **solve_options)
+        stats.append(res.status)
+        its.append(res.stats.iterations)
+        secs.append(res.stats.solve_seconds)
+        if res.success:
+            c = problem.compare(res)
+            errs["energy"].append(c.energy_error)
+            errs["shape"].append(c.shape_error)
+            errs["tip"].append(c.tip_error)
+            errs["reaction"].append(max(c.reaction_errors.values(), default=float("nan")))
+        else:
+            for q in QUANTITIES:
+                errs[q].append(float("nan"))
+        if progress and time.perf_counter() - t0 > 1.0:
+            sys.stderr.write(f"\r{problem.name}: N = {N} done ({i + 1}/{len(Ns)})")
+            sys.stderr.flush()
+    if progress and time.perf_counter() - t0 > 1.0:
+        sys.stderr.write("\n")
+    orders = {q: fitted_order(Ns, errs[q]) for q in QUANTITIES}
+    return ConvergenceTable(problem.name, Ns, errs, its, secs, stats, orders)

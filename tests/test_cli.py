@@ -1,0 +1,65 @@
+"""The command line, run in-process on small N (issue 3, 6)."""
+import json
+
+import pytest
+
+from rodopt.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_list(capsys):
+    code, out, _ = run(capsys, "list")
+    assert code == 0 and "cantilever-tip-load" in out and "euler-pinned" in out
+    code, out, _ = run(capsys, "list", "--json")
+    names = [r["name"] for r in json.loads(out)]
+    assert "euler-clamped" in names
+
+
+def test_solve_default_and_json(capsys):
+    code, out, _ = run(capsys, "solve", "--N", "50")
+    assert code == 0
+    assert "cantilever-tip-load" in out and "converged" in out and "vs reference" in out
+    code, out, _ = run(capsys, "solve", "euler-pinned", "--N", "40", "--set", "delta=0.2", "--json")
+    rec = json.loads(out)
+    assert code == 0 and rec["success"] and rec["problem"] == "euler-pinned"
+    assert rec["errors"]["shape_error"] < 1e-3 and rec["model"] == "planar"
+
+
+def test_solve_failure_exit_code(capsys, tmp_path):
+    f = tmp_path / "hard.toml"
+    f.write_text('description = "x"\n[end]\ntype = "free"\nforce = [0, -50, 0]\n'
+                 '[solve]\nmax_iter = 1\n')
+    code, out, _ = run(capsys, "solve", str(f), "--N", "30")
+    assert code == 1 and "max_iter" in out
+
+
+def test_bad_input_exit_code(capsys, tmp_path):
+    code, _, err = run(capsys, "solve", "no-such-problem")
+    assert code == 2 and "unknown problem" in err
+    code, _, err = run(capsys, "solve", "cantilever-tip-load", "--set", "alpha")
+    assert code == 2 and "--set expects key=value" in err
+    f = tmp_path / "bad.toml"
+    f.write_text('description = "x"\n[rod]\nlenght = 1\n')
+    code, _, err = run(capsys, "solve", str(f))
+    assert code == 2 and "bad.toml: rod: unknown key 'lenght'" in err
+
+
+def test_convergence(capsys):
+    code, out, _ = run(capsys, "convergence", "cantilever-tip-load", "--Ns", "20,40,80")
+    assert code == 0 and "order" in out
+    code, out, _ = run(capsys, "convergence", "cantilever-tip-load", "--Ns", "20,40,80", "--json")
+    rec = json.loads(out)
+    assert rec["orders"]["shape"] == pytest.approx(2.0, abs=0.15)
+
+
+def test_help_has_examples(capsys):
+    for cmd in ("list", "solve", "convergence"):
+        with pytest.raises(SystemExit) as e:
+            main([cmd, "--help"])
+        assert e.value.code == 0
+        assert "example" in capsys.readouterr().out
