@@ -251,7 +251,10 @@ class RodNLP:
         self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
         lam_g = S.sym("lam_g", self.n_con)
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
-        self.dL_dp = ca.Function("dL_dp", [self.x, p, lam_g], [ca.gradient(lagr, p)])
+        # everything a Result needs after the solve, in one call: energies, work, first
+        # node, constraint values, and ∂L/∂p (the reactions)
+        self.post = ca.Function("post", [self.x, p, lam_g],
+                                [E_bend, E_twist, W, x0, self.g, ca.gradient(lagr, p)])
         self._lam_g_sym, self._lagr = lam_g, lagr
 
     @staticmethod
@@ -321,8 +324,9 @@ class RodNLP:
             x[sl["theta_end"]] = s.theta[-1]
         return np.clip(x, self.lbx, self.ubx)
 
-    def unpack(self, x: np.ndarray, p: np.ndarray) -> EdgeState:
-        """The configuration of an NLP vector ``x`` under parameters ``p``."""
+    def unpack(self, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None) -> EdgeState:
+        """The configuration of an NLP vector ``x`` under parameters ``p`` (``x0``: the
+        first node if already evaluated)."""
         st, sl, N = self.st, self.slices, self.st.N
         lo, hi = st.free_range
         ps = param_slices()
@@ -353,8 +357,9 @@ class RodNLP:
         r = x[sl["length"]] if "length" in sl else np.full(N, 1.0 / N)
         sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
                           x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
-        x0 = np.asarray(self.parts(x, p)[3]).reshape(-1)
-        x0 = np.append(x0, 0.0) if len(x0) == 2 else x0
+        if x0 is None:
+            x0 = np.asarray(self.parts(x, p)[3]).reshape(-1)
+        x0 = np.append(x0, 0.0) if len(x0) == 2 else np.asarray(x0, dtype=float)
         return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)
 
     def lagrangian_hessian(self) -> ca.Function:

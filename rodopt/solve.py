@@ -99,7 +99,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
           clamp: Optional[str] = None, model: Optional[str] = None, initial=None,
           tol: float = 1e-10, max_iter: int = 500, verbose: bool = False,
           ipopt: Optional[dict] = None, mesh_bound: float = 2.0,
-          penalty: tuple = (1.0, 0.5)) -> Result:
+          penalty: tuple = (1.0, 0.5), richardson: Optional[int] = None) -> Result:
     """Compute an equilibrium of ``scene`` with ``N`` edges.
 
     Parameters
@@ -126,6 +126,10 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         Show IPOPT's log.
     ipopt : dict, optional
         Further IPOPT options.
+    richardson : {None, 2, 3}
+        Also solve at 2N (and 4N) and return the Richardson-extrapolated nodes (at the N
+        mesh), energies and reactions (equal-edge mode only); the error estimates are in
+        ``res.stats.extra["richardson"]``.
 
     Returns
     -------
@@ -133,6 +137,19 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     """
     if not isinstance(scene, (Scene, Ring)):
         raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
+    if richardson is not None:
+        if richardson not in (2, 3) or isinstance(richardson, bool):
+            raise ValueError(f"richardson must be None, 2 (N, 2N) or 3 (N, 2N, 4N), got {richardson!r}")
+        if length_mode != "equal":
+            raise ValueError("richardson needs length_mode='equal' (nodes at fixed arc lengths)")
+        from .richardson import extrapolate
+        opts = dict(length_mode=length_mode, variant=variant, clamp=clamp, model=model,
+                    tol=tol, max_iter=max_iter, verbose=verbose, ipopt=ipopt)
+        levels = []
+        for k in range(richardson):
+            prev = levels[-1] if levels else initial
+            levels.append(solve(scene, N * 2**k, initial=prev, **opts))
+        return extrapolate(levels)
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
@@ -193,9 +210,12 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
     finite = bool(np.all(np.isfinite(x)))
     viol = math.inf
     if finite:
-        g = _g_eval(nlp, x, p)
+        E_b, E_t, W, x0, g, dLdp = nlp.post(x, p, lam_g)
+        E_b, E_t, W = float(E_b), float(E_t), float(W)
+        g = np.asarray(g).reshape(-1)
         viol = float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), initial=0.0))
         viol = max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
+        finite = bool(np.isfinite(E_b + E_t + W) and np.all(np.isfinite(g)))
     if status.success and not finite:
         status = st_.make("invalid_number", "the solution contains NaN", status.ipopt)
     elif status.success and viol > FEASIBILITY_TOL:
@@ -203,12 +223,10 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
                           status.ipopt)
     N = st.N
     if finite:
-        es = nlp.unpack(x, p)
-        parts = nlp.parts(x, p)
-        E_b, E_t, W = (float(parts[i]) for i in range(3))
+        es = nlp.unpack(x, p, np.asarray(x0).reshape(-1))
         X = es.positions * L
         frames = _frames(scene, st, es, X)
-        dLdp = np.asarray(nlp.dL_dp(x, p, lam_g)).reshape(-1)
+        dLdp = np.asarray(dLdp).reshape(-1)
         reactions = {} if st.start == "ring" else _reactions(scene, p, dLdp, B, L)
         theta = None if es.theta is None else es.theta.copy()
     else:
@@ -231,12 +249,8 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
 
 
 def _g_eval(nlp, x, p) -> np.ndarray:
-    if nlp.n_con == 0:
-        return np.zeros(0)
-    if not hasattr(nlp, "_gfun"):
-        import casadi as ca
-        nlp._gfun = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
-    return np.asarray(nlp._gfun(x, p)).reshape(-1)
+    """Constraint values at ``x``."""
+    return np.asarray(nlp.post(x, p, np.zeros(nlp.n_con))[4]).reshape(-1)
 
 
 def _frames(scene: Scene, st: Structure, es, X: np.ndarray) -> np.ndarray:
@@ -256,9 +270,12 @@ def _frames(scene: Scene, st: Structure, es, X: np.ndarray) -> np.ndarray:
         ang = 0.0
         if clamp is not None:
             ang = math.atan2(float(np.dot(n, np.cross(clamp.tangent, z))), float(n[2]))
-        b2 = np.tile(z, (len(t), 1))
-        d2 = math.cos(ang) * b2 + math.sin(ang) * np.cross(t, b2)
-        return np.stack([t, d2, np.cross(t, d2)], axis=2)
+        # t × z = (t_y, −t_x, 0) and t × (t × z) = −z for in-plane t: no np.cross needed
+        tz = np.column_stack([t[:, 1], -t[:, 0], np.zeros(len(t))])
+        c, s_ = math.cos(ang), math.sin(ang)
+        d2 = c * np.tile(z, (len(t), 1)) + s_ * tz
+        d3 = c * tz - s_ * np.tile(z, (len(t), 1))
+        return np.stack([t, d2, d3], axis=2)
     # spatial: Bishop frame, rotated to meet the (single) clamp's normal
     fr = bishop_frames(X, a.normal if isinstance(a, Clamp) else None)
     if isinstance(b, Clamp) and not isinstance(a, Clamp):
@@ -281,8 +298,13 @@ def _reactions(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float
         moment = np.zeros(3)
         if isinstance(sup, Clamp):
             t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
-            m = np.cross(t, dLdp[ps[f"tan_{tag}"]]) + np.cross(n, dLdp[ps[f"nor_{tag}"]])
+            m = _cross3(t, dLdp[ps[f"tan_{tag}"]]) + _cross3(n, dLdp[ps[f"nor_{tag}"]])
             m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
             moment = m * (B / L)
         out[name] = Reaction(force=force, moment=moment)
     return out
+
+
+def _cross3(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~50 µs of overhead per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
