@@ -86,11 +86,11 @@ class RodNLP:
     Parameters
     ----------
     st : Structure
-    ipopt : dict
-        IPOPT options (without the ``ipopt.`` prefix).
+    ipopt : dict or None
+        IPOPT options (without the ``ipopt.`` prefix); None builds no solver.
     """
 
-    def __init__(self, st: Structure, ipopt: dict, graph: str = "mx") -> None:
+    def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx") -> None:
         self.st = st
         N, h = st.N, 1.0 / st.N
         # MX: vectorised operations are single graph nodes, so building is O(1) in N;
@@ -246,8 +246,9 @@ class RodNLP:
         self.f = f
         self.lbg, self.ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
         self.n_var, self.n_con = self.x.numel(), self.g.numel()
-        opts = {"ipopt": dict(ipopt), "print_time": False}
-        self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
+        if ipopt is not None:  # None: a level of a StackedNLP, which owns the solver
+            opts = {"ipopt": dict(ipopt), "print_time": False}
+            self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
         self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
         lam_g = S.sym("lam_g", self.n_con)
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
@@ -370,3 +371,48 @@ class RodNLP:
             self._hess = ca.Function("lagrangian_hessian", [self.x, self.p, self._lam_g_sym], [H, J])
         return self._hess
 
+
+
+class StackedNLP:
+    """Several resolutions of one scene in a single NLP (block-diagonal Hessian): the
+    Richardson levels N, 2N, 4N are solved by one IPOPT call, paying its fixed cost once.
+
+    Parameters
+    ----------
+    structures : list of Structure
+    ipopt : dict
+    """
+
+    def __init__(self, structures: list, ipopt: dict) -> None:
+        self.levels = [RodNLP(st, None) for st in structures]
+        n = [lv.n_var for lv in self.levels]
+        m = [lv.n_con for lv in self.levels]
+        self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
+        self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
+        x = ca.MX.sym("x", int(sum(n)))
+        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
+        f, g = 0, []
+        for lv, sl in zip(self.levels, self.x_slices):
+            fg = ca.Function("level", [lv.x, lv.p], [lv.f, lv.g])
+            fk, gk = fg(x[sl], p)
+            f += fk
+            g.append(gk)
+        self.lbx = np.concatenate([lv.lbx for lv in self.levels])
+        self.ubx = np.concatenate([lv.ubx for lv in self.levels])
+        self.lbg = np.concatenate([lv.lbg for lv in self.levels])
+        self.ubg = np.concatenate([lv.ubg for lv in self.levels])
+        opts = {"ipopt": dict(ipopt), "print_time": False}
+        self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
+
+
+def get_stacked(structures: list, ipopt: dict) -> tuple["StackedNLP", bool]:
+    """Cached ``StackedNLP`` for these structures and options."""
+    key = ("stack", tuple(structures), tuple(sorted(ipopt.items())))
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key], True
+    nlp = StackedNLP(structures, ipopt)
+    _CACHE[key] = nlp
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return nlp, False

@@ -59,7 +59,7 @@ def extrapolate(results: list[Result]) -> Result:
     d2 /= np.linalg.norm(d2, axis=1)[:, None]
     frames = np.stack([t, d2, np.cross(t, d2)], axis=2)
     stats = replace(base.stats,
-                    iterations=sum(r.stats.iterations for r in results),
+                    iterations=max(r.stats.iterations for r in results),
                     build_seconds=sum(r.stats.build_seconds for r in results),
                     solve_seconds=sum(r.stats.solve_seconds for r in results),
                     extra={**base.stats.extra, "richardson": {

@@ -16,7 +16,7 @@ from .geometry import bishop_frames
 from .guess import initial_state, retwist, ring_state
 from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, param_slices, \
     ring_parameters, scaled_parameters
-from .nlp import get_nlp
+from .nlp import get_nlp, get_stacked
 from .result import Reaction, Result, Stats
 from .scene import Clamp, Free, Pin, Ring, Scene
 
@@ -143,13 +143,11 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         if length_mode != "equal":
             raise ValueError("richardson needs length_mode='equal' (nodes at fixed arc lengths)")
         from .richardson import extrapolate
-        opts = dict(length_mode=length_mode, variant=variant, clamp=clamp, model=model,
-                    tol=tol, max_iter=max_iter, verbose=verbose, ipopt=ipopt)
-        levels = []
-        for k in range(richardson):
-            prev = levels[-1] if levels else initial
-            levels.append(solve(scene, N * 2**k, initial=prev, **opts))
-        return extrapolate(levels)
+        sts = [structure_of(scene, N * 2**k, length_mode=length_mode, variant=variant, clamp=clamp,
+                            model=model, mesh_bound=mesh_bound, penalty=penalty)
+               for k in range(richardson)]
+        return extrapolate(_solve_stacked(scene, sts, initial,
+                                          _ipopt_options(tol, max_iter, verbose, ipopt)))
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
@@ -186,6 +184,43 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     x = np.full(nlp.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)
     lam_g = np.zeros(nlp.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)
     return _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
+
+
+def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
+    """Solve the levels ``sts`` of one scene in a single IPOPT call; one Result each."""
+    for st in sts:
+        _check_edge_clamp_reach(scene, st)
+    t0 = time.perf_counter()
+    stack, reused = get_stacked(sts, ipopt)
+    build = 0.0 if reused else time.perf_counter() - t0
+    ring = isinstance(scene, Ring)
+    x0 = []
+    for st, lv in zip(sts, stack.levels):
+        p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
+        guess = ring_state(scene, st.N, None) if ring else initial_state(
+            scene, st.N, None if hasattr(initial, "_raw") else initial,
+            equal=True, directors=st.model == "framed")
+        x0.append(lv.pack(guess))
+    t1 = time.perf_counter()
+    try:
+        sol = stack.solver(x0=np.concatenate(x0), p=p, lbx=stack.lbx, ubx=stack.ubx,
+                           lbg=stack.lbg, ubg=stack.ubg)
+        ipstats = stack.solver.stats()
+        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
+    except RuntimeError as exc:
+        ipstats = stack.solver.stats()
+        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        sol = None
+    solve_s = time.perf_counter() - t1
+    out = []
+    for k, (st, lv, xs, gs) in enumerate(zip(sts, stack.levels, stack.x_slices, stack.g_slices)):
+        p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
+        x = np.full(lv.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)[xs]
+        lam = np.zeros(lv.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)[gs]
+        # the whole cost is booked on the first level (one IPOPT call for all)
+        out.append(_assemble(scene, st, lv, p, x, lam, status, ipstats,
+                             build if k == 0 else 0.0, solve_s if k == 0 else 0.0, reused, False))
+    return out
 
 
 def _check_edge_clamp_reach(scene: Scene, st: Structure) -> None:

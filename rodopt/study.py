@@ -1,0 +1,270 @@
+"""The speed-vs-error study: ``rodopt study`` regenerates ``results/speed-vs-error.md``,
+``results/speed-vs-error.json`` and ``results/speed-vs-error.png``.
+
+All timings are medians of repeated whole solves in this one process; ratios are
+against peers run in the same process.  "warm" = a repeated solve whose NLP is already
+built for that structure (new numbers reuse it); "cold" = the first call, including the
+CasADi graph and IPOPT solver creation.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import _peers
+from .nlp import clear_cache
+from .scene import Clamp, Free, Rod, Scene
+from .solve import solve
+
+TIP = np.array([0.839358279175, -0.493457480397])  # α = 2 (elliptic integrals)
+TARGETS = (1e-6, 1e-8, 1e-10)
+
+
+def machine_info() -> dict:
+    """CPU, cores, library versions and date of this run."""
+    import casadi
+    import scipy
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "casadi": casadi.__version__,
+            "date": datetime.date.today().isoformat()}
+
+
+def _median(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def _cantilever() -> Scene:
+    return Scene(Rod(1.0, 1.0, 1.0), Clamp(), Free(force=(0.0, -2.0, 0.0)))
+
+
+VARIANTS = {
+    # label: (solve options, N sweep)
+    "rodopt equal/node": ({}, [50, 100, 200, 400, 800, 1600, 3200, 6400]),
+    "rodopt Richardson N,2N": ({"richardson": 2}, [10, 20, 40, 80, 160, 320, 640]),
+    "rodopt Richardson N,2N,4N": ({"richardson": 3}, [10, 20, 40, 80, 160, 320]),
+    "rodopt paper edge clamp": ({"clamp": "edge"}, [50, 100, 200, 400, 800, 1600]),
+    "rodopt Bergou tan²": ({"variant": "tan"}, [50, 100, 200, 400, 800]),
+    "rodopt free edges (total)": ({"length_mode": "total"}, [25, 50, 100, 200]),
+    "rodopt unit tangents (spatial)": ({"model": "spatial"}, [50, 100, 200, 400, 800]),
+}
+
+
+def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
+    """Rows (label, N, warm/cold seconds, iterations, tip error) for every variant and peer."""
+    scene = _cantilever()
+    rows = []
+    for label, (opts, Ns) in VARIANTS.items():
+        for N in (Ns[:4] if quick else Ns):
+            clear_cache()
+            t = time.perf_counter()
+            first = solve(scene, N, **opts)
+            cold = time.perf_counter() - t
+            warm, res = _median(lambda: solve(scene, N, **opts), repeat)
+            rows.append({"label": label, "N": N, "seconds": warm, "cold_seconds": cold,
+                         "iterations": res.stats.iterations, "status": res.status,
+                         "error": float(np.linalg.norm(res.tip[:2] - TIP))})
+    for tol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+        sec, tip = _median(lambda: _peers.cantilever_solve_bvp(2.0, tol), repeat)
+        rows.append({"label": "scipy solve_bvp", "N": None, "tol": tol, "seconds": sec,
+                     "cold_seconds": sec, "iterations": None, "status": "converged",
+                     "error": float(np.linalg.norm(tip - TIP))})
+    for N in ((10, 20, 40) if quick else (10, 20, 40, 80, 160)):
+        sec, (tip, nit) = _median(lambda: _peers.cantilever_slsqp(2.0, N), max(1, repeat // 3))
+        rows.append({"label": "scipy SLSQP (same energy)", "N": N, "seconds": sec,
+                     "cold_seconds": sec, "iterations": nit, "status": "converged",
+                     "error": float(np.linalg.norm(tip - TIP))})
+    return rows
+
+
+def cheapest(rows: list[dict], label: str, target: float, key: str = "seconds") -> Optional[dict]:
+    """The fastest row of ``label`` whose error is at most ``target``."""
+    ok = [r for r in rows if r["label"] == label and r["error"] <= target and r["status"] == "converged"]
+    return min(ok, key=lambda r: r[key]) if ok else None
+
+
+def target_table(rows: list[dict]) -> list[dict]:
+    """Time to reach each target tip error, rodopt's best variant against solve_bvp."""
+    out = []
+    labels = [l for l in VARIANTS]
+    for target in TARGETS:
+        peer = cheapest(rows, "scipy solve_bvp", target)
+        best_warm = min((r for l in labels if (r := cheapest(rows, l, target))), key=lambda r: r["seconds"],
+                        default=None)
+        best_cold = min((r for l in labels if (r := cheapest(rows, l, target, "cold_seconds"))),
+                        key=lambda r: r["cold_seconds"], default=None)
+        out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold})
+    return out
+
+
+def scaling_study(Ns=(1000, 10000, 100000), quick: bool = False) -> list[dict]:
+    """Build, solve and per-iteration time of the planar cantilever up to N = 10⁵."""
+    scene = _cantilever()
+    rows = []
+    for N in (Ns[:2] if quick else Ns):
+        clear_cache()
+        t = time.perf_counter()
+        first = solve(scene, N)
+        cold = time.perf_counter() - t
+        warm, res = _median(lambda: solve(scene, N), 3)
+        rows.append({"N": N, "build_seconds": first.stats.build_seconds, "cold_seconds": cold,
+                     "solve_seconds": res.stats.solve_seconds, "warm_total_seconds": warm,
+                     "iterations": res.stats.iterations,
+                     "per_iteration_ms": 1e3 * res.stats.solve_seconds / max(res.stats.iterations, 1),
+                     "error": float(np.linalg.norm(res.tip[:2] - TIP)),
+                     "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024})
+    return rows
+
+
+def problems_study(Ns=(25, 50, 100, 200, 400), quick: bool = False) -> list[dict]:
+    """Per named problem: build, solve, iterations and errors over N, fitted orders."""
+    from .convergence import fitted_order
+    from .problems import load_problem, problem_names
+    out = []
+    for name in problem_names():
+        prob = load_problem(name)
+        rows = []
+        for N in (Ns[:3] if quick else Ns):
+            clear_cache()
+            first = prob.solve(N)
+            warm, res = _median(lambda: prob.solve(N), 3)
+            c = prob.compare(res) if res.success else None
+            rows.append({"N": N, "build_seconds": first.stats.build_seconds,
+                         "solve_seconds": res.stats.solve_seconds, "iterations": res.stats.iterations,
+                         "status": res.status, "model": res.stats.model,
+                         "energy_error": c.energy_error if c else math.nan,
+                         "shape_error": c.shape_error if c else math.nan,
+                         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024})
+        Nl = [r["N"] for r in rows]
+        out.append({"problem": name, "description": prob.description, "rows": rows,
+                    "order_energy": fitted_order(Nl, [r["energy_error"] for r in rows]),
+                    "order_shape": fitted_order(Nl, [r["shape_error"] for r in rows])})
+    return out
+
+
+def _fmt(x, spec=".3g") -> str:
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def render(data: dict) -> str:
+    m = data["machine"]
+    L = ["# Speed against error", "",
+         f"Generated by `rodopt study` on {m['date']}: {m['cpu']}, {m['cores']} cores, "
+         f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, CasADi {m['casadi']}.",
+         "Timings are medians of repeated whole solves in one process; *warm* = NLP already "
+         "built for that structure, *cold* = first call including the build.", "",
+         "## Planar cantilever α = PL²/B = 2: time to reach a tip error", "",
+         "| target tip error | solve_bvp (s) | rodopt warm (s) | variant, N | ratio warm/solve_bvp "
+         "| rodopt cold (s) | variant, N | ratio cold/solve_bvp |",
+         "|---|---|---|---|---|---|---|---|"]
+    for t in data["targets"]:
+        p, w, c = t["peer"], t["warm"], t["cold"]
+        ps = p["seconds"] if p else None
+        L.append(f"| {t['target']:.0e} | {_fmt(ps)} | {_fmt(w and w['seconds'])} | "
+                 f"{w['label'] + ', ' + str(w['N']) if w else '—'} | "
+                 f"{_fmt(w['seconds'] / ps if (w and ps) else None, '.2f')} | "
+                 f"{_fmt(c and c['cold_seconds'])} | {c['label'] + ', ' + str(c['N']) if c else '—'} | "
+                 f"{_fmt(c['cold_seconds'] / ps if (c and ps) else None, '.2f')} |")
+    L += ["", "## All variants and peers (cantilever α = 2)", "",
+          "| variant | N / tol | warm s | cold s | iterations | tip error | status |",
+          "|---|---|---|---|---|---|---|"]
+    for r in data["cantilever"]:
+        nt = r["N"] if r.get("N") is not None else f"tol {r.get('tol'):.0e}"
+        L.append(f"| {r['label']} | {nt} | {_fmt(r['seconds'])} | {_fmt(r['cold_seconds'])} | "
+                 f"{_fmt(r['iterations'], 'd') if r['iterations'] is not None else '—'} | "
+                 f"{r['error']:.2e} | {r['status']} |")
+    pe = data.get("pyelastica")
+    L += ["", "## PyElastica (damped dynamics to equilibrium)", ""]
+    if isinstance(pe, list) and pe:
+        L += ["Measured by `python benchmarks/peer_pyelastica.py --out results/peer-pyelastica.json` "
+              "(read here from that file).", "",
+              "| n_elem | dt | final time | seconds | tip error |", "|---|---|---|---|---|"]
+        for r in pe:
+            L.append(f"| {r['n_elem']} | {r['dt']:.1e} | {r['final_time']:g} | {r['seconds']:.2f} | "
+                     f"{r['tip_error']:.2e} |")
+    else:
+        L.append("Not measured: PyElastica is not installed (optional; see "
+                 "`benchmarks/peer_pyelastica.py`).")
+    L += ["", "## Scaling (planar cantilever)", "",
+          "| N | build s | cold total s | solve s | iterations | ms / iteration | tip error | peak RSS MB |",
+          "|---|---|---|---|---|---|---|---|"]
+    for r in data["scaling"]:
+        L.append(f"| {r['N']} | {r['build_seconds']:.3f} | {r['cold_seconds']:.3f} | "
+                 f"{r['solve_seconds']:.3f} | {r['iterations']} | {r['per_iteration_ms']:.2f} | "
+                 f"{r['error']:.2e} | {r['peak_rss_mb']:.0f} |")
+    L += ["", "## Named problems (equal edges, node clamps)", ""]
+    for p in data["problems"]:
+        L += [f"### {p['problem']}", "", p["description"], "",
+              f"Fitted order: energy {_fmt(p['order_energy'], '.2f')}, shape {_fmt(p['order_shape'], '.2f')}.", "",
+              "| N | model | build s | solve s | iterations | energy error | shape error | status |",
+              "|---|---|---|---|---|---|---|---|"]
+        for r in p["rows"]:
+            L.append(f"| {r['N']} | {r['model']} | {r['build_seconds']:.4f} | {r['solve_seconds']:.4f} | "
+                     f"{r['iterations']} | {r['energy_error']:.2e} | {r['shape_error']:.2e} | {r['status']} |")
+        L.append("")
+    return "\n".join(L) + "\n"
+
+
+def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) -> dict:
+    """Run the whole study and write the report, JSON and plot into ``out``."""
+    from ._atomic import atomic_write_text
+    out.mkdir(parents=True, exist_ok=True)
+    steps = [("cantilever", "cantilever variants and peers", lambda: cantilever_study(repeat, quick)),
+             ("scaling", "scaling to N = 10⁵", lambda: scaling_study(quick=quick)),
+             ("problems", "named problems", lambda: problems_study(quick=quick))]
+    data = {"machine": machine_info()}
+    t0 = time.perf_counter()
+    for i, (key, name, fn) in enumerate(steps):
+        if progress:
+            sys.stderr.write(f"\r[{i + 1}/{len(steps)}] {name} ... ({time.perf_counter() - t0:.0f} s)")
+            sys.stderr.flush()
+        data[key] = fn()
+    if progress:
+        sys.stderr.write(f"\rdone in {time.perf_counter() - t0:.0f} s{' ' * 40}\n")
+    data["targets"] = target_table(data["cantilever"])
+    pe = out / "peer-pyelastica.json"
+    data["pyelastica"] = json.loads(pe.read_text()) if pe.exists() else None
+    atomic_write_text(out / "speed-vs-error.md", render(data))
+    atomic_write_text(out / "speed-vs-error.json", json.dumps(data, indent=1, default=str))
+    from .plotting import plot_speed_vs_error
+    rows = [{"label": r["label"], "seconds": r["seconds"], "error": r["error"]}
+            for r in data["cantilever"] if r["status"] == "converged"]
+    if isinstance(data["pyelastica"], list):
+        rows += [{"label": "PyElastica", "seconds": r["seconds"], "error": r["tip_error"]}
+                 for r in data["pyelastica"]]
+    plot_speed_vs_error(rows, out / "speed-vs-error.png")
+    return data
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="rodopt study")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, default=7)
+    a = ap.parse_args(argv)
+    run(Path(a.out), quick=a.quick, repeat=a.repeat)
+    return 0
