@@ -128,8 +128,10 @@ def ellip_d(phi: ArrayLike, m: float, mc: float | None = None) -> NDArray[np.flo
 def jacobi_amplitude(u: ArrayLike, m: float, mc: float | None = None) -> NDArray[np.float64]:
     """Jacobi amplitude ``am(u | m)``: the angle ``phi`` with ``F(phi | m) = u``.
 
-    Starts from scipy's ``ellipj`` and polishes with Newton steps on the Carlson-based
-    :func:`ellip_f` (``dF/dphi = 1/dn``), so the result inverts :func:`ellip_f` to
+    ``u`` is reduced to ``r = u - 2 n K`` in ``[-K, K]`` (``am(u) = n pi + am(r)``); scipy's
+    ``ellipj`` gives the starting value (its ``ph`` is unreliable for ``|u| > K`` as
+    ``m -> 1``), then bracketed Newton steps on the Carlson-based :func:`ellip_f`
+    (``dF/dphi = 1/dn``, bisection when a step leaves the bracket) invert it to
     round-off; then ``sn = sin(am)``, ``cn = cos(am)``, ``dn = sqrt(cos^2 + mc sin^2)``.
 
     Parameters
@@ -146,10 +148,18 @@ def jacobi_amplitude(u: ArrayLike, m: float, mc: float | None = None) -> NDArray
     """
     m, mc = _check_parameter(m, mc)
     u = np.asarray(u, dtype=float)
-    phi = special.ellipj(u, m)[3]
-    for _ in range(4):
-        step = (ellip_f(phi, m, mc) - u) * np.sqrt(_delta2(phi, mc))
-        phi = phi - step
-        if np.all(np.abs(step) <= 4e-16 * np.maximum(1.0, np.abs(phi))):
+    K = complete_k(m, mc)
+    n = np.round(u / (2.0 * K))
+    r = u - 2.0 * n * K
+    phi = np.clip(special.ellipj(r, m)[3], -0.5 * np.pi, 0.5 * np.pi)
+    lo, hi = np.full_like(r, -0.5 * np.pi), np.full_like(r, 0.5 * np.pi)
+    for _ in range(100):
+        f = ellip_f(phi, m, mc) - r
+        lo, hi = np.where(f < 0, phi, lo), np.where(f > 0, phi, hi)
+        new = phi - f * np.sqrt(_delta2(phi, mc))
+        new = np.where((new > lo) & (new < hi), new, 0.5 * (lo + hi))
+        done = np.abs(new - phi) <= 2e-16 * np.maximum(1.0, np.abs(phi))
+        phi = np.where(f == 0, phi, new)
+        if np.all(done | (f == 0)):
             break
-    return phi
+    return phi + n * np.pi

@@ -8,12 +8,17 @@ obeys the pendulum equation ``B theta'' = -P sin(theta - a0)``. Its oscillating 
 
 with ``m = k^2 < 1``, ``sigma = +-1``. With ``phi = am(w | m)``, ``dn = sqrt(1 - m sin^2 phi)``:
 
+    theta    = a0 + 2 sigma atan2(k sin(phi), dn)
     theta'   = 2 sigma k lam cos(phi)
-    u . e0   = s - 2 m (D(phi) - D(phi0)) / lam
+    u . e0   = (1 - 2 m) s + 2 m (G(phi) - G(phi0)) / lam        (int sn^2 dw = w - int cn^2 dw)
     u . e0p  = 2 sigma k (cos(phi0) - cos(phi)) / lam,          e0p = e0 rotated by +pi/2
-    1/2 int_0^s B theta'^2 = 2 B m lam (G(phi) - G(phi0)),   G = F - D = int cos^2 / dn
+    1/2 int_0^s B theta'^2 = 2 B m lam (G(phi) - G(phi0)),
+    G(phi)   = int_0^phi cos^2 / dn = F - D  (m < 1/2)  or  (E - (1 - m) F) / m  (m >= 1/2).
 
-with the incomplete integrals of :mod:`._elliptic` (no cancellation as ``m -> 0``).
+Every expression is well conditioned in ``phi``: as ``m -> 1`` the pendulum lingers near
+``phi = pi/2`` where ``F`` and ``D`` are steep (``dF/dphi = 1/dn``), so ``arcsin(k sn)``
+and ``D`` would lose the digits; ``atan2``, ``cos`` and ``G`` (``dG/dphi = cos^2/dn``) do
+not, and neither form of ``G`` cancels in its range of ``m``.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._elliptic import ellip_d, ellip_f, jacobi_amplitude
+from ._elliptic import ellip_d, ellip_e, ellip_f, jacobi_amplitude
 from ._results import Array
 
 
@@ -53,10 +58,18 @@ class InflectionalElastica:
     def _phi(self, s: Array) -> Array:
         return jacobi_amplitude(self.lam * s + self.w0, self.m, self.mc)
 
+    def _g(self, phi: Array | float) -> Array:
+        m, mc = self.m, self.mc
+        if m < 0.5:
+            return ellip_f(phi, m, mc) - ellip_d(phi, m, mc)
+        return (ellip_e(phi, m, mc) - mc * ellip_f(phi, m, mc)) / m
+
     def angle(self, s: Array) -> Array:
         if self.m == 0.0:
             return np.full(len(s), self.a0)
-        return self.a0 + 2.0 * self.sigma * np.arcsin(self.k * np.sin(self._phi(s)))
+        phi = self._phi(s)
+        dn = np.sqrt(np.cos(phi) ** 2 + self.mc * np.sin(phi) ** 2)
+        return self.a0 + 2.0 * self.sigma * np.arctan2(self.k * np.sin(phi), dn)
 
     def curvature(self, s: Array) -> Array:
         if self.m == 0.0:
@@ -71,8 +84,8 @@ class InflectionalElastica:
             along, across = s, np.zeros(len(s))
         else:
             phi, phi0 = self._phi(s), self.phi0
-            d0 = ellip_d(phi0, self.m, self.mc)
-            along = s - 2.0 * self.m * (ellip_d(phi, self.m, self.mc) - d0) / self.lam
+            g = self._g(phi) - self._g(phi0)
+            along = (1.0 - 2.0 * self.m) * s + 2.0 * self.m * g / self.lam
             across = 2.0 * self.sigma * self.k * (np.cos(phi0) - np.cos(phi)) / self.lam
         return np.asarray(self.origin) + np.outer(along, e0) + np.outer(across, e0p)
 
@@ -80,13 +93,8 @@ class InflectionalElastica:
         """``1/2 int_0^length B theta'^2 ds`` [J]."""
         if self.m == 0.0:
             return 0.0
-        phi0 = self.phi0
         phi1 = float(jacobi_amplitude(self.lam * length + self.w0, self.m, self.mc))
-
-        def g(p: float) -> float:
-            return float(ellip_f(p, self.m, self.mc) - ellip_d(p, self.m, self.mc))
-
-        return 2.0 * self.B * self.m * self.lam * (g(phi1) - g(phi0))
+        return 2.0 * self.B * self.m * self.lam * float(self._g(phi1) - self._g(self.phi0))
 
     def force(self) -> Array:
         """The constant internal force ``n = -B lam^2 e0`` [N], shape (2,)."""

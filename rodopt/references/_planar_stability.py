@@ -23,7 +23,8 @@ if TYPE_CHECKING:
     from ._results import PlanarSolution
 
 
-def _modes(start_fixed: bool, end_fixed: bool, n: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _modes(start_fixed: bool, end_fixed: bool, n: int,
+           x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values and derivatives (per unit x), shape (n, len(x)), x = s / L in [0, 1]."""
     j = np.arange(1, n + 1)[:, None]
     if start_fixed:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 
 import numpy as np
@@ -68,6 +68,19 @@ def check_finite(name: str, value: float) -> float:
     if not math.isfinite(v):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return v
+
+
+def check_nonnegative(name: str, value: float) -> float:
+    """``value`` as float, or ValueError naming ``name`` unless it is finite and >= 0."""
+    v = check_finite(name, value)
+    if v < 0.0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def planar_fields(sol: PlanarSolution) -> dict:
+    """The :class:`PlanarSolution` fields of ``sol``, to build a family's subclass from it."""
+    return {f.name: getattr(sol, f.name) for f in fields(PlanarSolution)}
 
 
 def arclengths(s: ArrayLike, L: float) -> Array:

@@ -9,12 +9,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ._elliptic import complete_k, ellip_f
 from ._inflectional import InflectionalElastica
-from ._results import Array, PlanarSolution, check_finite, check_positive, frozen, make_reactions
-from .bvp import Clamp, FreeEnd, solve_planar_bvp, shoot_planar
+from ._results import (
+    Array,
+    PlanarSolution,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    frozen,
+    make_reactions,
+    planar_fields,
+)
+from .bvp import Clamp, FreeEnd, shoot_planar, solve_planar_bvp
 
 __all__ = [
     "EndMomentCantilever",
@@ -34,9 +44,9 @@ TIP_LOAD_SOURCE = (
 
 @dataclass(frozen=True, kw_only=True)
 class TipLoadCantilever(PlanarSolution):
-    """Cantilever under a dead tip force.
+    """Cantilever under a dead tip force; the fields of :class:`PlanarSolution` and:
 
-    Attributes (besides :class:`PlanarSolution`)
+    Attributes
     ----------
     alpha : float
         Load parameter ``P L^2 / B``.
@@ -125,9 +135,7 @@ def cantilever_tip_load(
         Reactions: start force ``-F``, start moment ``-(u(L) x F)``.
         Source: Bisshopp & Drucker 1945; Love's Treatise §263; Mattiasson 1981.
     """
-    if not (math.isfinite(float(alpha)) and float(alpha) >= 0.0):
-        raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
-    alpha, angle = float(alpha), check_finite("angle", angle)
+    alpha, angle = check_nonnegative("alpha", alpha), check_finite("angle", angle)
     L, B = check_positive("L", L), check_positive("B", B)
     P = alpha * B / L**2
     F = P * np.array([math.cos(angle), math.sin(angle)])
@@ -135,7 +143,7 @@ def cantilever_tip_load(
                  critical_load=math.pi**2 * B / (4.0 * L**2))
     if method == "solve_bvp":
         sol = _tip_load_bvp(alpha, angle, F, L, B)
-        return TipLoadCantilever(**_fields(sol), **extra)
+        return TipLoadCantilever(**planar_fields(sol), **extra)
     if method != "elliptic":
         raise ValueError(f"method must be 'elliptic' or 'solve_bvp', got {method!r}")
     el = _tip_load_elliptic(alpha, angle, L, B)
@@ -154,12 +162,6 @@ def cantilever_tip_load(
     )
 
 
-def _fields(sol: PlanarSolution) -> dict:
-    from dataclasses import fields
-
-    return {f.name: getattr(sol, f.name) for f in fields(PlanarSolution)}
-
-
 def _tip_load_bvp(alpha: float, angle: float, F: Array, L: float, B: float) -> PlanarSolution:
     # The tip turns towards the force direction beta in [-pi, pi) as alpha grows (a purely
     # compressive load, beta = -pi, buckles towards -y as in the closed form); guess the
@@ -170,15 +172,21 @@ def _tip_load_bvp(alpha: float, angle: float, F: Array, L: float, B: float) -> P
                             theta_guess=lambda s: theta_tip * (2.0 * s / L - (s / L) ** 2))
 
 
-END_MOMENT_SOURCE = "Euler; circular arc of curvature M/B (Timoshenko & Gere, Theory of Elastic Stability)"
+END_MOMENT_SOURCE = (
+    "Euler; circular arc of curvature M/B (Timoshenko & Gere, Theory of Elastic Stability)"
+)
 
 
 @dataclass(frozen=True, kw_only=True)
 class EndMomentCantilever(PlanarSolution):
-    """Cantilever bent by an end moment into a circular arc.
+    """Cantilever bent by an end moment into a circular arc; :class:`PlanarSolution` and:
 
-    Attributes (besides :class:`PlanarSolution`): ``moment`` (3,) the applied end moment
-    [N m], ``curvature_value`` ``M / B`` [1/m].
+    Attributes
+    ----------
+    moment : ndarray, shape (3,)
+        The applied dead end moment ``(0, 0, M)`` [N m].
+    curvature_value : float
+        ``kappa = M / B`` [1/m].
     """
 
     moment: Array
@@ -229,9 +237,9 @@ HEAVY_SOURCE = (
 
 @dataclass(frozen=True, kw_only=True)
 class HeavyCantilever(PlanarSolution):
-    """Cantilever under a uniform dead load per length.
+    """Cantilever under a uniform dead load per length; :class:`PlanarSolution` and:
 
-    Attributes (besides :class:`PlanarSolution`)
+    Attributes
     ----------
     w : float
         Load parameter ``|q| L^3 / B``.
@@ -260,7 +268,10 @@ def heavy_cantilever(
     or ``"shooting"`` (``n(0) = q L`` is known, so ``m(0)`` is bracketed in
     ``[-|q| L^2/2, |q| L^2/2]`` and found by ``brentq``, then polished by Newton shooting
     at rtol 1e-12). The branch is the one continuous from ``w = 0``, with the tip turning
-    towards the load. Source: Love's Treatise; Timoshenko & Gere.
+    towards the load. For loads with a component back along the rod (``cos(angle) < 0``)
+    the rod buckles under its own weight (``w = 7.837`` for ``angle = pi``) and the
+    equilibrium is no longer unique: the two methods may then select different branches.
+    Source: Love's Treatise; Timoshenko & Gere.
 
     Parameters
     ----------
@@ -272,9 +283,7 @@ def heavy_cantilever(
         Direction of the load [rad] from +x (default -pi/2: gravity along -y).
     method : {"solve_bvp", "shooting"}
     """
-    if not (math.isfinite(float(w)) and float(w) >= 0.0):
-        raise ValueError(f"w must be a finite number >= 0, got {w!r}")
-    w, angle = float(w), check_finite("angle", angle)
+    w, angle = check_nonnegative("w", w), check_finite("angle", angle)
     L, B = check_positive("L", L), check_positive("B", B)
     q = w * B / L**3 * np.array([math.cos(angle), math.sin(angle)])
     if method == "solve_bvp":
@@ -286,13 +295,12 @@ def heavy_cantilever(
         sol = shoot_planar(Clamp(), FreeEnd(), (_heavy_start_moment(q, L, B), *(q * L)), L, B, q=q)
     else:
         raise ValueError(f"method must be 'solve_bvp' or 'shooting', got {method!r}")
-    return HeavyCantilever(**_fields(sol), w=w, distributed_load=frozen([q[0], q[1], 0.0]),
+    return HeavyCantilever(**planar_fields(sol), w=w, distributed_load=frozen([q[0], q[1], 0.0]),
                            linear_tip_deflection=q[1] * L**4 / (8.0 * B))
 
 
 def _heavy_start_moment(q: Array, L: float, B: float) -> float:
     """Clamp moment ``m(0)`` of the heavy cantilever by brentq on ``m(L) = 0``."""
-    from scipy.integrate import solve_ivp
 
     def tip_moment(m0: float) -> float:
         def rhs(s: float, y: Array) -> Array:  # theta, m ; n(s) = q (L - s)

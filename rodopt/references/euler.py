@@ -16,21 +16,29 @@ Timoshenko & Gere, *Theory of Elastic Stability* §2.7.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
 
 from ._elliptic import complete_e, complete_k
 from ._inflectional import InflectionalElastica
-from ._results import Array, PlanarSolution, check_positive, frozen, make_reactions
+from ._results import (
+    PlanarSolution,
+    check_finite,
+    check_positive,
+    frozen,
+    make_reactions,
+    planar_fields,
+)
 from .bvp import Clamp, Pin, solve_planar_bvp
 
 __all__ = ["EulerStrut", "euler_clamped", "euler_critical_load", "euler_pinned"]
 
 SOURCE = "Euler 1744; Love's Treatise §263; Timoshenko & Gere, Theory of Elastic Stability §2.7"
+# clamped-pinned: (x1 / pi)^2 with x1 = 4.493409457909064 the first root of tan x = x
 _CRITICAL = {"pinned": 1.0, "clamped": 4.0, "clamped-free": 0.25,
-             "clamped-pinned": (8.986818915818127 / (2 * math.pi)) ** 2}
+             "clamped-pinned": (4.493409457909064 / math.pi) ** 2}
 
 
 def euler_critical_load(bc: str = "pinned", L: float = 1.0, B: float = 1.0) -> float:
@@ -52,9 +60,9 @@ def euler_critical_load(bc: str = "pinned", L: float = 1.0, B: float = 1.0) -> f
 
 @dataclass(frozen=True, kw_only=True)
 class EulerStrut(PlanarSolution):
-    """A buckled Euler strut.
+    """A buckled Euler strut; the fields of :class:`PlanarSolution` and:
 
-    Attributes (besides :class:`PlanarSolution`)
+    Attributes
     ----------
     delta : float
         End shortening ``Delta / L``.
@@ -97,8 +105,8 @@ def _modulus(delta: float) -> tuple[float, float]:
 
 
 def _check_delta(delta: float) -> float:
-    d = float(delta)
-    if not (math.isfinite(d) and 0.0 < d < 2.0):
+    d = check_finite("delta", delta)
+    if not 0.0 < d < 2.0:
         raise ValueError(f"delta (end shortening / L) must lie in (0, 2), got {delta!r}")
     return d
 
@@ -109,8 +117,8 @@ def _strut(delta: float, L: float, B: float, clamped: bool, method: str) -> Eule
     bc = "clamped" if clamped else "pinned"
     if method == "solve_bvp":
         sol = _strut_bvp(delta, L, B, clamped)
-        base = {f.name: getattr(sol, f.name) for f in fields(PlanarSolution)}
-        return EulerStrut(**base, delta=delta, load=-float(sol.internal_force([0.0])[0, 0]),
+        return EulerStrut(**planar_fields(sol), delta=delta,
+                          load=-float(sol.internal_force([0.0])[0, 0]),
                           critical_load=euler_critical_load(bc, L, B),
                           end_angle=float(sol.angle([0.0])[0]), max_angle=_max_angle(sol),
                           midspan_deflection=float(sol.shape([L / 2])[0, 1]))
@@ -122,7 +130,8 @@ def _strut(delta: float, L: float, B: float, clamped: bool, method: str) -> Eule
     el = InflectionalElastica(m, mc, lam, 0.0 if clamped else K, 0.0, 1.0, B)
     P = B * lam**2
     k = math.sqrt(m)
-    m_start = float(el.curvature(np.array([0.0]))[0]) * B  # = m_end for both
+    # clamp moment B theta'(0) = 2 B k lam (= the end moment by symmetry); pins carry none
+    m_start = 2.0 * B * k * lam if clamped else 0.0
     n = np.array([-P, 0.0])
     bend = el.bending_energy(L)
     return EulerStrut(
@@ -168,7 +177,9 @@ def _strut_bvp(delta: float, L: float, B: float, clamped: bool) -> PlanarSolutio
     return sol
 
 
-def euler_pinned(delta: float, L: float = 1.0, B: float = 1.0, method: str = "elliptic") -> EulerStrut:
+def euler_pinned(
+    delta: float, L: float = 1.0, B: float = 1.0, method: str = "elliptic"
+) -> EulerStrut:
     """Pinned–pinned Euler strut, pins at (0, 0, 0) and (L - Delta, 0, 0), first mode (+y).
 
     ``theta(s) = 2 arcsin(k sn(2 K s / L + K | m))``, ``theta(0) = theta0 = 2 arcsin k``.
@@ -176,7 +187,9 @@ def euler_pinned(delta: float, L: float = 1.0, B: float = 1.0, method: str = "el
     ``theta0 > pi/2``) and the curve crosses itself (no contact is modelled); at
     ``delta = 1`` the pins coincide and the shape is unique only up to a rigid rotation
     about them (the one returned carries its load along x); compare only rotation-invariant
-    quantities (energy, ``P``) there.
+    quantities (energy, ``P``) there. That rotation is the zero mode where the branch
+    loses stability: for ``delta < 1`` the strut is an in-plane minimum, for ``delta > 1``
+    a saddle (``stability_eigenvalue()`` changes sign at ``delta = 1``).
     Reactions: start pin ``(+P, 0, 0)``, end pin ``(-P, 0, 0)``, no moments.
     Source: Euler 1744; Love's Treatise §263; Timoshenko & Gere §2.7.
 
@@ -187,18 +200,23 @@ def euler_pinned(delta: float, L: float = 1.0, B: float = 1.0, method: str = "el
     L, B : float
         Length [m], bending stiffness [N m^2].
     method : {"elliptic", "solve_bvp"}
+        ``"solve_bvp"`` (cross-check; continuation in delta beyond 0.5) fails near
+        ``delta = 1``, where the solution is not unique.
     """
     return _strut(delta, L, B, clamped=False, method=method)
 
 
-def euler_clamped(delta: float, L: float = 1.0, B: float = 1.0, method: str = "elliptic") -> EulerStrut:
+def euler_clamped(
+    delta: float, L: float = 1.0, B: float = 1.0, method: str = "elliptic"
+) -> EulerStrut:
     """Clamped–clamped Euler strut, clamps (tangent +x) at (0,0,0) and (L - Delta, 0, 0).
 
     First (symmetric) mode bulging to +y: ``theta(s) = 2 arcsin(k sn(4 K s / L | m))``,
     inflection points at L/4 and 3L/4, ``P = 16 K^2 B / L^2`` (``-> 4 pi^2 B / L^2``).
     The clamp moments are ``-+ B theta'(0) = -+ 2 B k lam`` (start: ``-``, about +z).
-    The strut first touches itself at ``delta ~ 0.8487`` (the two lobes meet on the
-    symmetry axis); no contact is modelled, the shapes beyond cross themselves.
+    The strut first touches itself at ``delta = 0.848652`` (the two lobes meet on the
+    symmetry axis where ``theta = pi/2``); no contact is modelled, the shapes beyond cross
+    themselves.
     Valid for ``delta`` in (0, 2). Source: Euler 1744; Love's Treatise §263; Timoshenko &
     Gere §2.7.
 
@@ -209,5 +227,7 @@ def euler_clamped(delta: float, L: float = 1.0, B: float = 1.0, method: str = "e
     L, B : float
         Length [m], bending stiffness [N m^2].
     method : {"elliptic", "solve_bvp"}
+        ``"solve_bvp"`` (cross-check; continuation in delta beyond 0.5) reaches tol 1e-10
+        up to ``delta ~ 0.9``; beyond, its residual hits round-off and it raises.
     """
     return _strut(delta, L, B, clamped=True, method=method)

@@ -16,8 +16,8 @@ from scipy.optimize import brentq
 
 from ._results import Array, SpatialSolution, check_finite, check_positive, frozen, make_reactions
 
-__all__ = ["HelixRod", "TwistedRing", "TwistedRod", "greenhill", "greenhill_critical_twist", "helix",
-           "michell_ring"]
+__all__ = ["HelixRod", "TwistedRing", "TwistedRod", "greenhill", "greenhill_critical_twist",
+           "helix", "michell_ring"]
 
 
 def greenhill_critical_twist() -> float:
@@ -39,11 +39,20 @@ def _clamp(p: Array, t: Array, d2: Array) -> MappingProxyType:
 
 @dataclass(frozen=True, kw_only=True)
 class TwistedRod(SpatialSolution):
-    """A straight rod twisted between clamps (Greenhill).
+    """A straight rod twisted between clamps (Greenhill); :class:`SpatialSolution` and:
 
-    Attributes (besides :class:`SpatialSolution`): ``turns``; ``twisting_moment`` ``C Theta / L``
-    [N m]; ``critical_twist`` ``Theta_c = x* B / C`` [rad]; ``critical_turns``
-    ``Theta_c / 2 pi``; ``stable`` (``|Theta| < Theta_c``).
+    Attributes
+    ----------
+    turns : float
+        Imposed rotation of the far clamp [turns].
+    twisting_moment : float
+        ``C Theta / L`` [N m].
+    critical_twist : float
+        ``Theta_c = x* B / C`` [rad], ``x* = 8.9868`` (:func:`greenhill_critical_twist`).
+    critical_turns : float
+        ``Theta_c / 2 pi`` [turns].
+    stable : bool
+        ``|Theta| < Theta_c``.
     """
 
     turns: float
@@ -100,11 +109,20 @@ def greenhill(turns: float, L: float = 1.0, B: float = 1.0, C: float = 1.0) -> T
 
 @dataclass(frozen=True, kw_only=True)
 class HelixRod(SpatialSolution):
-    """A uniform helix (besides :class:`SpatialSolution`).
+    """A uniform helix; the fields of :class:`SpatialSolution` and:
 
-    Attributes: ``radius`` a, ``pitch`` [m]; ``curvature`` a/c^2, ``torsion`` b/c^2 [1/m];
-    ``twist_rate`` omega [rad/m]; ``axial_force`` F [N] with ``n = F e_z`` (``n`` the action
-    of ``s+`` on ``s-``); ``internal_moment_axial`` ``m . e_z`` [N m].
+    Attributes
+    ----------
+    radius, pitch : float
+        ``a`` and the rise per turn ``2 pi b`` [m].
+    curvature, torsion : float
+        ``kappa = a / c^2``, ``tau = b / c^2`` [1/m].
+    twist_rate : float
+        ``omega`` [rad/m], against the Bishop frame.
+    axial_force : float
+        ``F`` [N], the internal force being ``n = F e_z`` (action of ``s+`` on ``s-``).
+    internal_moment_axial : float
+        ``m . e_z = B kappa a / c + C omega b / c`` [N m] (constant).
     """
 
     radius: float
@@ -191,12 +209,22 @@ def helix(radius: float, pitch: float, L: float = 1.0, B: float = 1.0, C: float 
 
 @dataclass(frozen=True, kw_only=True)
 class TwistedRing(SpatialSolution):
-    """Michell's twisted ring (besides :class:`SpatialSolution`).
+    """Michell's twisted ring; the fields of :class:`SpatialSolution` and:
 
-    Attributes: ``twist_turns`` Tw; ``twist_rate`` ``2 pi Tw / L`` [rad/m];
-    ``twisting_moment`` ``C 2 pi Tw / L`` [N m]; ``internal_force`` (3,) ``C omega kappa e_z``
-    [N] (constant out-of-plane shear); ``critical_twist`` ``sqrt(3) B / C`` [turns];
-    ``stable`` (``|Tw| < critical_twist``).
+    Attributes
+    ----------
+    twist_turns : float
+        Total twist ``Tw`` [turns].
+    twist_rate : float
+        ``omega = 2 pi Tw / L`` [rad/m].
+    twisting_moment : float
+        ``C omega`` [N m].
+    internal_force : ndarray, shape (3,)
+        ``n = C omega kappa e_z`` [N], a constant out-of-plane shear force.
+    critical_twist : float
+        ``Tw_c = sqrt(3) B / C`` [turns].
+    stable : bool
+        ``|Tw| < Tw_c``.
     """
 
     twist_turns: float
