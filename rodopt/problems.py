@@ -7,6 +7,8 @@ File format (every key; see ``problems/README.md`` for units and an example)::
     notes = "..."                       # optional: saddles, non-uniqueness, contact
     [parameters]                        # defaults, overridden by --set k=v / problem(**kw)
     alpha = 2.0
+    [derived]                           # expressions in the parameters, evaluated in
+    P = "alpha*B/L**2"                  # order, usable below (not overridable)
     [rod]                               # length, bending, twisting — or
     length = "L"                        # length, radius, youngs_modulus, poisson_ratio
     [start] / [end]                     # type = "clamp" | "pin" | "free" and the
@@ -40,13 +42,13 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-TOP_KEYS = {"description", "notes", "parameters", "rod", "start", "end", "loads", "ring",
+TOP_KEYS = {"description", "notes", "parameters", "derived", "rod", "start", "end", "loads", "ring",
             "reference", "solve", "regression"}
 ROD_KEYS = {"length", "bending", "twisting", "radius", "youngs_modulus", "poisson_ratio"}
 SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "slide", "force", "form"},
                 "pin": {"type", "position", "slide", "force"},
                 "free": {"type", "force", "moment"}}
-RING_KEYS = {"turns", "center", "normal"}
+RING_KEYS = {"turns", "position", "tangent", "normal"}
 SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter"}
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
                    "reaction_cap", "skip_energy_order", "skip_shape_order", "note"}
@@ -260,6 +262,13 @@ def load_problem(name: str, **overrides) -> Problem:
             raise ValueError(f"{path.name}: parameter {k!r}: expected a number, got {v!r}") from None
         if not math.isfinite(params[k]):
             raise ValueError(f"{path.name}: parameter {k!r} must be finite, got {v!r}")
+    derived_t = data.get("derived", {})
+    if not isinstance(derived_t, dict):
+        raise ValueError(f"{path.name}: derived: expected a table")
+    for k, v in derived_t.items():
+        if k in params:
+            raise ValueError(f"{path.name}: derived.{k}: shadows a parameter of the same name")
+        params[k] = _Eval(path, params).scalar(f"derived.{k}", v)
     ev = _Eval(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
     rod_kw = {k: ev.scalar(f"rod.{k}", v) for k, v in rod_t.items()}

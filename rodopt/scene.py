@@ -299,38 +299,51 @@ class Ring:
     turns : float
         Total twist of the material frame around the ring, in turns (for the planar
         circle this is the link; it is kept through continuation).
-    center : (3,) float
-        Centre of the initial circle, in length units.
+    position : (3,) float
+        First node of the initial circle, in length units.
+    tangent : (3,) float
+        Direction of the initial circle at ``position``.
     normal : (3,) float
-        Normal of the initial circle's plane.
+        Normal of the initial circle's plane (perpendicular to ``tangent``); the circle
+        turns counter-clockwise about it, and it is the material director d2 there.
 
     Notes
     -----
     Rigid motions are removed by a gauge: the first node and the first edge's frame are
-    held at their positions on the initial regular polygon (no load acts on a ring, so
-    the gauge carries no reaction at an equilibrium).
+    held at their positions on the initial regular polygon, and the node opposite stays
+    in the initial plane (no load acts on a ring, so the gauge carries no reaction at an
+    equilibrium).
     """
 
     rod: Rod
     turns: float = 0.0
-    center: Vec3 = (0.0, 0.0, 0.0)
+    position: Vec3 = (0.0, 0.0, 0.0)
+    tangent: Vec3 = (1.0, 0.0, 0.0)
     normal: Vec3 = (0.0, 0.0, 1.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.rod, Rod):
             raise ValueError(f"Ring.rod must be a rodopt.Rod, got {type(self.rod).__name__}")
         object.__setattr__(self, "turns", finite_scalar("Ring.turns", self.turns))
-        object.__setattr__(self, "center", vector3("Ring.center", self.center))
-        object.__setattr__(self, "normal", vector3("Ring.normal", self.normal, unit=True))
+        object.__setattr__(self, "position", vector3("Ring.position", self.position))
+        t = np.array(vector3("Ring.tangent", self.tangent, unit=True))
+        n = np.array(vector3("Ring.normal", self.normal, unit=True))
+        if abs(float(np.dot(n, t))) > 1e-8:
+            raise ValueError("Ring.normal must be perpendicular to Ring.tangent; "
+                             f"|normal·tangent| = {abs(float(np.dot(n, t))):.3g} (expected < 1e-8)")
+        n = n - np.dot(n, t) * t
+        n /= np.linalg.norm(n)
+        object.__setattr__(self, "tangent", tuple(float(v) for v in t))
+        object.__setattr__(self, "normal", tuple(float(v) for v in n))
 
     def polygon(self, N: int) -> tuple[np.ndarray, np.ndarray]:
         """Nodes (N+1, 3) of the regular N-gon of perimeter L (x_N = x_0) and the
         Bishop directors (N, 3) (= the plane normal), in length units."""
-        n = np.asarray(self.normal)
-        e1 = _default_normal(n)
-        e2 = np.cross(n, e1)
+        t, n = np.asarray(self.tangent), np.asarray(self.normal)
+        inward = np.cross(n, t)
         R = self.rod.length / (2.0 * N * math.sin(math.pi / N))
         a = 2.0 * math.pi * np.arange(N + 1) / N
-        X = np.asarray(self.center) + R * (np.outer(np.cos(a), e1) + np.outer(np.sin(a), e2))
+        X = (np.asarray(self.position) + R * (np.outer(np.sin(a), t)
+                                              + np.outer(1.0 - np.cos(a), inward)))
         X[-1] = X[0]
         return X, np.tile(n, (N, 1))

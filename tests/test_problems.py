@@ -162,3 +162,17 @@ B = 4.0
     prob = R.problem(str(f))
     res = prob.solve(100)
     assert res.success and prob.compare(res).tip_error < 1e-4
+
+
+def test_physical_units_equal_nondimensional():
+    """The steel wire in SI units equals the unit cantilever with α = PL²/B after scaling
+    (rodopt nondimensionalises internally: same NLP, same iterates)."""
+    wire = load_problem("steel-wire")
+    L, B, P = wire.parameters["L"], wire.parameters["B"], wire.parameters["P"]
+    unit = load_problem("cantilever-tip-load", alpha=P * L**2 / B)
+    a, b = wire.solve(100), unit.solve(100)
+    assert a.stats.iterations == b.stats.iterations
+    assert np.allclose(a.positions / L, b.positions, rtol=1e-9, atol=1e-12)
+    assert a.energy * L / B == pytest.approx(b.energy, rel=1e-9)
+    assert np.allclose(a.reactions["start"].force * L**2 / B, b.reactions["start"].force,
+                       rtol=1e-9, atol=1e-10)
