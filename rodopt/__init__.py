@@ -4,6 +4,7 @@ The discrete energy of Dondl, Hounkpe & Jesenko (Γ-convergence of a discrete Ki
 rod energy) is built symbolically in CasADi and minimised by IPOPT under hard
 constraints (clamped frames, length).
 """
+from .arclength import arclength_continuation
 from .compare import Comparison, compare
 from .continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
 from .energy import DiscreteEnergy, discrete_energy
@@ -18,6 +19,6 @@ __all__ = [
     "solve", "Result", "Reaction", "Stats", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
     "problem", "problem_names", "Problem", "compare", "Comparison",
-    "continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",
+    "continuation", "arclength_continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",
 ]
 __version__ = "0.1.0"

@@ -43,6 +43,10 @@ class Branch:
     complete : bool
         False if the branch stopped early (failure or interrupt); see ``message``.
     message : str
+    seconds : float
+        Wall time of the whole branch.
+    folds : list of float
+        Parameters of the folds passed (arclength continuation only).
     """
 
     parameter: np.ndarray
@@ -56,6 +60,7 @@ class Branch:
     complete: bool
     message: str
     seconds: float = 0.0
+    folds: list = field(default_factory=list)
 
 
 class _Predicted:

@@ -1,0 +1,97 @@
+"""Continuation branches against continuum references along the whole branch, and the
+snap-through fold located by pseudo-arclength continuation (issue 4)."""
+import math
+
+import numpy as np
+import pytest
+
+import rodopt as R
+import rodopt.references as ref
+from rodopt.arclength import arclength_continuation
+
+ROD = R.Rod()
+
+
+def test_cantilever_branch_matches_bisshopp_drucker():
+    """Energy and tip along α = PL²/B from 0.5 to 20 (elliptic-integral reference)."""
+    alphas = [0.5, 1, 2, 4, 7, 10, 14, 20]
+    branch = R.continuation(lambda a: R.Scene(ROD, R.Clamp(), R.Free(force=(0, -a, 0))), alphas, N=200)
+    assert branch.complete and all(branch.stable)
+    h2 = (1 / 200) ** 2
+    for a, E, tip in zip(branch.parameter, branch.energy, branch.tip):
+        c = ref.cantilever_tip_load(a)
+        # second order, with constants measured once against the reference
+        # (tip ≈ 0.17 h²·α^0.65, energy ≈ 0.08 h²·α²)
+        assert np.linalg.norm(tip - c.tip) < 0.25 * h2 * max(a, 1.0), a
+        assert abs(E - c.energy) < 0.1 * h2 * max(a, 1.0) ** 2, a
+
+
+def test_clamped_loop_branch_in_gap():
+    """The loop between clamps, following the gap g = −x_end from 0.1 to 0.4 L; the
+    reference follows the same branch with solve_bvp from its previous solution."""
+    gaps = [0.1, 0.15, 0.2, 0.3, 0.4]
+    start = R.problem("clamped-loop")
+    scene = lambda g: R.Scene(ROD, R.Clamp(), R.Clamp(position=(-g, 0, 0)))
+    branch = R.continuation(scene, gaps, N=200, initial=start.reference.shape)
+    assert branch.complete
+    prev = start.reference
+    for g, res in zip(gaps, branch.results):
+        prev = ref.planar_elastica((-g, 0.0), 2 * math.pi, guess=prev.angle,
+                                   force_guess=tuple(prev.reactions["end"]["force"][:2]))
+        assert res.energy == pytest.approx(prev.energy, rel=2e-3)  # O(h²), N = 200
+        assert np.allclose(res.reactions["end"].force, prev.reactions["end"]["force"], atol=0.05)
+        assert res.stability.verdict == ("stable" if prev.stability_eigenvalue() > 0 else "unstable")
+
+
+def _arch(beta):
+    return R.Scene(ROD, R.Clamp(), R.Clamp(position=(0.9, 0, 0), tangent=(math.cos(beta), math.sin(beta), 0)))
+
+
+def _reference_fold() -> float:
+    """The fold of the reference branch: follow it with solve_bvp towards the fold and
+    extrapolate the Ritz eigenvalue, which vanishes like √(β_f − β), linearly in λ²."""
+    prev = None
+    pts = []
+    for b in (0, 10, 20, 28, 31, 32, 32.3, 32.34, 32.355):
+        g = prev.angle if prev is not None else (lambda s: 0.8 * np.sin(2 * np.pi * s))
+        fg = tuple(prev.reactions["end"]["force"][:2]) if prev is not None else (-41.6, 0.0)
+        prev = ref.planar_elastica((0.9, 0.0), math.radians(b), guess=g, force_guess=fg)
+        pts.append((b, prev.stability_eigenvalue()))
+    (b1, l1), (b2, l2) = pts[-2:]
+    return b2 + l2**2 * (b2 - b1) / (l1**2 - l2**2)
+
+
+def test_snap_through_fold(order):
+    """A buckled clamped strut (Δ = 0.1 L) whose end tangent is rotated by β snaps at a
+    fold; arclength continuation passes it, labels the branch beyond it unstable, and
+    locates the fold with an O(N⁻²) error."""
+    bf = _reference_fold()
+    Ns = [40, 80, 160]
+    folds = []
+    for N in Ns:
+        br = arclength_continuation(_arch, 0.0, 1.0, N=N, ds=0.05, ds_max=0.1)
+        assert br.complete and len(br.folds) == 1
+        folds.append(math.degrees(br.folds[0]))
+        k = int(np.argmax(br.parameter))
+        assert all(v == "stable" for v in br.verdict[:k - 1])
+        assert all(v == "unstable" for v in br.verdict[k + 1:])
+    errs = [abs(f - bf) for f in folds]
+    assert order(Ns, errs) == pytest.approx(2.0, abs=0.2)
+    assert errs[-1] < 0.02  # degrees, ≈ 0.011 at N = 160
+    # Richardson on the two finest folds agrees with the reference to ~1e-4 degrees
+    assert folds[-1] + (folds[-1] - folds[-2]) / 3 == pytest.approx(bf, abs=5e-4)
+
+
+def test_continuation_interrupt_returns_partial_branch():
+    calls = {"n": 0}
+
+    def scene(a):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return R.Scene(ROD, R.Clamp(), R.Free(force=(0, -a, 0)))
+
+    br = R.continuation(scene, [1, 2, 3, 4, 5], N=40)
+    assert not br.complete and br.message.startswith("interrupted")
+    assert len(br.parameter) == 3
+    assert R.solve(scene(1.0), N=20).success  # the process stays usable
