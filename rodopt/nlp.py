@@ -62,13 +62,13 @@ class EdgeState:
         return np.vstack([self.x0, self.x0 + np.cumsum(self.r[:, None] * self.dirs, axis=0)])
 
 
-def get_nlp(st: Structure, ipopt: dict) -> tuple["RodNLP", bool]:
+def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) -> tuple["RodNLP", bool]:
     """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached)."""
-    key = (st, tuple(sorted(ipopt.items())))
+    key = (st, tuple(sorted(ipopt.items())), graph, jit)
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key], True
-    nlp = RodNLP(st, ipopt)
+    nlp = RodNLP(st, ipopt, graph=graph, jit=jit)
     _CACHE[key] = nlp
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
@@ -88,9 +88,15 @@ class RodNLP:
     st : Structure
     ipopt : dict or None
         IPOPT options (without the ``ipopt.`` prefix); None builds no solver.
+    graph : {"mx", "sx"}
+        CasADi graph type (MX: vectorised nodes, O(1) construction; SX: scalar graph).
+    jit : bool
+        Generate C code for the NLP functions and compile it with the system compiler
+        (CasADi JIT, ``compiler="shell"``); the compiled solver is cached in-process.
     """
 
-    def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx") -> None:
+    def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx",
+                 jit: bool = False) -> None:
         self.st = st
         N, h = st.N, 1.0 / st.N
         # MX: vectorised operations are single graph nodes, so building is O(1) in N;
@@ -248,6 +254,8 @@ class RodNLP:
         self.n_var, self.n_con = self.x.numel(), self.g.numel()
         if ipopt is not None:  # None: a level of a StackedNLP, which owns the solver
             opts = {"ipopt": dict(ipopt), "print_time": False}
+            if jit:
+                opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"], "verbose": False})
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
         self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
         lam_g = S.sym("lam_g", self.n_con)

@@ -99,7 +99,8 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
           clamp: Optional[str] = None, model: Optional[str] = None, initial=None,
           tol: float = 1e-10, max_iter: int = 500, verbose: bool = False,
           ipopt: Optional[dict] = None, mesh_bound: float = 2.0,
-          penalty: tuple = (1.0, 0.5), richardson: Optional[int] = None) -> Result:
+          penalty: tuple = (1.0, 0.5), richardson: Optional[int] = None,
+          graph: str = "mx", jit: bool = False) -> Result:
     """Compute an equilibrium of ``scene`` with ``N`` edges.
 
     Parameters
@@ -126,6 +127,11 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         Show IPOPT's log.
     ipopt : dict, optional
         Further IPOPT options.
+    graph : {"mx", "sx"}
+        CasADi graph type of the NLP (MX is faster to build and to evaluate here).
+    jit : bool
+        Compile the NLP functions to C (CasADi JIT with the system compiler): seconds of
+        compilation for a few percent per solve (see results/speed-vs-error.md).
     richardson : {None, 2, 3}
         Also solve at 2N (and 4N) and return the Richardson-extrapolated nodes (at the N
         mesh), energies and reactions (equal-edge mode only); the error estimates are in
@@ -151,8 +157,9 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
+    choice("graph", graph, ("mx", "sx"))
     t0 = time.perf_counter()
-    nlp, reused = get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt))
+    nlp, reused = get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt), graph, bool(jit))
     build = 0.0 if reused else time.perf_counter() - t0
     ring = isinstance(scene, Ring)
     p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))

@@ -71,6 +71,8 @@ VARIANTS = {
     "rodopt Bergou tan²": ({"variant": "tan"}, [50, 100, 200, 400, 800]),
     "rodopt free edges (total)": ({"length_mode": "total"}, [25, 50, 100, 200]),
     "rodopt unit tangents (spatial)": ({"model": "spatial"}, [50, 100, 200, 400, 800]),
+    "rodopt SX graph": ({"graph": "sx"}, [50, 200, 800, 3200]),
+    "rodopt JIT-compiled C": ({"jit": True}, [200, 3200]),
 }
 
 
