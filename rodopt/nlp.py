@@ -62,17 +62,21 @@ class EdgeState:
         return np.vstack([self.x0, self.x0 + np.cumsum(self.r[:, None] * self.dirs, axis=0)])
 
 
-def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) -> tuple["RodNLP", bool]:
-    """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached)."""
-    key = (st, tuple(sorted(ipopt.items())), graph, jit)
+def _cached(key, build):
+    """LRU cache of built NLPs: (object, whether it was already built)."""
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key], True
-    nlp = RodNLP(st, ipopt, graph=graph, jit=jit)
-    _CACHE[key] = nlp
+    obj = _CACHE[key] = build()
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
-    return nlp, False
+    return obj, False
+
+
+def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) -> tuple["RodNLP", bool]:
+    """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached)."""
+    return _cached((st, tuple(sorted(ipopt.items())), graph, jit),
+                   lambda: RodNLP(st, ipopt, graph=graph, jit=jit))
 
 
 def clear_cache() -> None:
@@ -415,12 +419,5 @@ class StackedNLP:
 
 def get_stacked(structures: list, ipopt: dict) -> tuple["StackedNLP", bool]:
     """Cached ``StackedNLP`` for these structures and options."""
-    key = ("stack", tuple(structures), tuple(sorted(ipopt.items())))
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key], True
-    nlp = StackedNLP(structures, ipopt)
-    _CACHE[key] = nlp
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return nlp, False
+    return _cached(("stack", tuple(structures), tuple(sorted(ipopt.items()))),
+                   lambda: StackedNLP(structures, ipopt))
