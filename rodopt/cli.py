@@ -1,6 +1,8 @@
-"""Command line: ``rodopt list | solve | convergence``.
+"""Command line: ``rodopt list | solve | convergence | plot | export``.
 
 Exit codes: 0 success, 1 a solve did not converge, 2 bad input (a clear message on stderr).
+``plot`` and ``export`` still write their file when the solve did not converge (the plot's
+title and the export's metadata say so) and then exit with 1.
 """
 from __future__ import annotations
 
@@ -20,8 +22,19 @@ EXAMPLES = {
               "  rodopt solve cantilever-tip-load --set alpha=10 --json\n"
               "  rodopt solve path/to/my-problem.toml\n"),
     "convergence": ("examples:\n  rodopt convergence cantilever-tip-load\n"
-                    "  rodopt convergence euler-clamped --Ns 20,40,80,160 --json\n"),
+                    "  rodopt convergence euler-clamped --Ns 20,40,80,160 --json\n"
+                    "  rodopt convergence heavy-cantilever --plot convergence.png\n"),
+    "plot": ("examples:\n  rodopt plot                                   # cantilever-tip-load.png\n"
+             "  rodopt plot euler-pinned --N 100 --set delta=0.5 --out strut.png\n"
+             "  rodopt plot clamped-loop --out loop.svg --json\n"
+             "  rodopt plot path/to/my-problem.toml --out mine.png\n"),
+    "export": ("examples:\n  rodopt export cantilever-tip-load --out shape.csv\n"
+               "  rodopt export euler-clamped --N 400 --out strut.vtp     # open in ParaView\n"
+               "  rodopt export euler-pinned --set delta=0.5 --out strut.npz --json\n"),
 }
+
+PLOT_FORMATS = ("png", "pdf", "svg")
+EXPORT_FORMATS = ("csv", "npz", "vtp")
 
 
 def _parse_sets(items: Optional[list]) -> dict:
@@ -105,11 +118,82 @@ def cmd_solve(args) -> int:
     return 0 if res.success else 1
 
 
+def _check_out(path: str, formats: tuple, what: str) -> str:
+    """Validate an output path before any work is done: known suffix, existing directory."""
+    from pathlib import Path
+    p = Path(path)
+    fmt = p.suffix[1:].lower()
+    if fmt not in formats:
+        raise ValueError(f"{what} {path!r}: expected a file ending in "
+                         + ", ".join(f".{f}" for f in formats))
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"{what} {path!r}: directory {str(parent)!r} does not exist")
+    return fmt
+
+
+def _write(fn, path: str, *args) -> None:
+    try:
+        fn(*args, path)
+    except OSError as exc:
+        raise ValueError(f"cannot write {path!r}: {exc.strerror or exc}") from None
+
+
+def cmd_plot(args) -> int:
+    from .plotting import plot_result
+    from .problems import load_problem
+    out = args.out
+    prob = load_problem(args.name, **_parse_sets(args.set))
+    if out is None:
+        out = f"{prob.name}.png"
+    _check_out(out, PLOT_FORMATS, "--out")
+    if args.frames_every is not None and args.frames_every < 0:
+        raise ValueError(f"--frames-every must be >= 0, got {args.frames_every}")
+    res = prob.solve(args.N, **_solve_options(args))
+    # the Problem itself: its name goes in the title, its reference (if any) is drawn
+    _write(lambda r, path: plot_result(r, prob, path, frames_every=args.frames_every), out, res)
+    if args.json:
+        cmp = prob.compare(res) if prob.reference is not None and res.success else None
+        print(json.dumps({"problem": prob.name, "plot": out, **result_record(res, cmp)}, indent=2))
+    else:
+        print(f"{prob.name}: {res.status}, energy {res.energy:.12g}, N = {res.N}")
+        if not res.success:
+            print(f"  {res.message}")
+        print(f"wrote {out}")
+    return 0 if res.success else 1
+
+
+def cmd_export(args) -> int:
+    from . import export
+    from .problems import load_problem
+    fmt = _check_out(args.out, EXPORT_FORMATS, "--out")
+    prob = load_problem(args.name, **_parse_sets(args.set))
+    res = prob.solve(args.N, **_solve_options(args))
+    _write(export.write, args.out, res)
+    if args.json:
+        cmp = prob.compare(res) if prob.reference is not None and res.success else None
+        print(json.dumps({"problem": prob.name, "export": args.out, "format": fmt,
+                          **result_record(res, cmp)}, indent=2))
+    else:
+        print(f"{prob.name}: {res.status}, energy {res.energy:.12g}, N = {res.N}")
+        if not res.success:
+            print(f"  {res.message}\n  (the file holds the unconverged point)")
+        print(f"wrote {args.out} ({res.N + 1} nodes)")
+    return 0 if res.success else 1
+
+
 def cmd_convergence(args) -> int:
     from .convergence import convergence_table
     from .problems import load_problem
+    if args.plot:
+        _check_out(args.plot, PLOT_FORMATS, "--plot")
     prob = load_problem(args.name, **_parse_sets(args.set))
-    Ns = [int(n) for n in args.Ns.split(",")] if args.Ns else None
+    if prob.reference is None:
+        raise ValueError(f"{prob.path.name}: no [reference]: convergence needs a continuum reference")
+    try:
+        Ns = [int(n) for n in args.Ns.split(",")] if args.Ns else None
+    except ValueError:
+        raise ValueError(f"--Ns expects comma-separated integers, got {args.Ns!r}") from None
     table = convergence_table(prob, Ns, progress=not args.json, **_solve_options(args))
     if args.json:
         print(json.dumps(table.as_dict(), indent=2))
@@ -117,7 +201,7 @@ def cmd_convergence(args) -> int:
         print(table.render())
     if args.plot:
         from .plotting import plot_convergence
-        plot_convergence(table, args.plot)
+        _write(plot_convergence, args.plot, table)
         if not args.json:
             print(f"wrote {args.plot}")
     return 0 if table.all_success else 1
@@ -156,6 +240,26 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="PNG", help="also write a log-log plot")
     _common(s)
     s.set_defaults(func=cmd_convergence)
+    s = sub.add_parser("plot", help="solve a named problem and plot it over its reference",
+                       epilog=EXAMPLES["plot"], formatter_class=fmt)
+    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
+                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
+    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+    s.add_argument("--out", metavar="FILE", help="image to write, .png/.pdf/.svg "
+                   "(default NAME.png in the current directory)")
+    s.add_argument("--frames-every", dest="frames_every", type=int, metavar="K",
+                   help="draw the material frame at every K-th edge (default: ~12 frames; 0: none)")
+    _common(s)
+    s.set_defaults(func=cmd_plot)
+    s = sub.add_parser("export", help="solve a named problem and write the shape to .csv/.npz/.vtp",
+                       epilog=EXAMPLES["export"], formatter_class=fmt)
+    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
+                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
+    s.add_argument("--out", metavar="FILE", required=True,
+                   help="file to write: .csv (per node), .npz (numpy) or .vtp (ParaView)")
+    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+    _common(s)
+    s.set_defaults(func=cmd_export)
     return p
 
 
@@ -173,6 +277,14 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("rodopt: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # output piped into e.g. `head`, which closed early: exit quietly with the
+        # status of a process killed by SIGPIPE (128 + 13), as other command-line tools do;
+        # stdout goes to devnull so that the interpreter's final flush stays quiet
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -83,7 +83,7 @@ def _progress(i: int, n: int, value: float, t0: float) -> None:
 
 def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], N: int = 100, *,
                  initial=None, stability: bool = True, progress: bool = False,
-                 max_halvings: int = 8, **solve_options) -> Branch:
+                 max_halvings: int = 8, warm: bool = True, **solve_options) -> Branch:
     """Follow the equilibrium branch of ``make_scene(v)`` for ``v`` in ``values``.
 
     Parameters
@@ -101,6 +101,11 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
         Draw a progress bar on stderr.
     max_halvings : int
         How many times a failed step may be halved before the branch stops.
+    warm : bool
+        Warm-start each point from the branch (secant predictor).  ``False`` solves every
+        point from ``initial`` (or the default guess): the way to follow a trivial branch
+        (straight strut, straight twisted rod, circular ring) through its instability,
+        since IPOPT's inertia correction slides off an unstable point when it has to move.
     **solve_options
         Passed to ``solve``.
 
@@ -124,7 +129,12 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
             lo = pts[-1][0] if pts else None
             v, halvings = target, 0
             while True:
-                guess = _predict(pts, v) if len(pts) >= 2 else (pts[-1][1] if pts else prev_guess)
+                if not warm:
+                    guess = prev_guess
+                elif len(pts) >= 2:
+                    guess = _predict(pts, v)
+                else:
+                    guess = pts[-1][1] if pts else prev_guess
                 res = solve(make_scene(v), N, initial=guess, **solve_options)
                 if res.success:
                     break

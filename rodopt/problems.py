@@ -14,7 +14,7 @@ File format (every key; see ``problems/README.md`` for units and an example)::
     [start] / [end]                     # type = "clamp" | "pin" | "free" and the
     type = "clamp"                      # fields of rodopt.Clamp / Pin / Free
     [[loads]]                           # force_per_length = [qx, qy, qz]
-    [ring]                              # instead of start/end: turns, center, normal
+    [ring]                              # instead of start/end: turns, position, tangent, normal
     [reference]                         # function = a name in rodopt.references
     function = "cantilever_tip_load"
     [reference.args]                    # its keyword arguments
@@ -282,6 +282,8 @@ def load_problem(name: str, **overrides) -> Problem:
     if "ring" in data:
         if "start" in data or "end" in data:
             raise ValueError(f"{path.name}: ring: a ring has no start/end supports")
+        if "loads" in data:
+            raise ValueError(f"{path.name}: loads: a ring carries no loads")
         rt = ev.table("ring", data["ring"], RING_KEYS)
         kw = {k: (ev.scalar(f"ring.{k}", v) if k == "turns" else ev.vector(f"ring.{k}", v))
               for k, v in rt.items()}

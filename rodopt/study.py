@@ -1,5 +1,6 @@
-"""The speed-vs-error study: ``rodopt study`` regenerates ``results/speed-vs-error.md``,
-``results/speed-vs-error.json`` and ``results/speed-vs-error.png``.
+"""The speed-vs-error study: ``rodopt study`` regenerates ``results/``:
+``speed-vs-error.md|json|png`` (this module), ``convergence.md`` and ``stability.md``
+with the branch plots (``rodopt.reports``).
 
 All timings are medians of repeated whole solves in this one process; ratios are
 against peers run in the same process.  "warm" = a repeated solve whose NLP is already
@@ -259,6 +260,12 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
         rows += [{"label": "PyElastica", "seconds": r["seconds"], "error": r["tip_error"]}
                  for r in data["pyelastica"]]
     plot_speed_vs_error(rows, out / "speed-vs-error.png")
+    if not quick:
+        from .reports import convergence_report, stability_report
+        for name, fn in (("convergence report", convergence_report), ("stability report", stability_report)):
+            if progress:
+                sys.stderr.write(f"{name} ...\n")
+            fn(out)
     return data
 
 

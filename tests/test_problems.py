@@ -34,8 +34,9 @@ def test_problem_converges_to_reference(name, order):
             continue
         assert order(Ns, e) == pytest.approx(expected, abs=tol), (q, e)
     assert table.errors["shape"][-1] < reg.get("shape_cap", 1e-3)
-    if "energy_cap" in reg:
-        assert table.errors["energy"][-1] < reg["energy_cap"]
+    for q in ("energy", "tip", "reaction"):
+        if f"{q}_cap" in reg:
+            assert table.errors[q][-1] < reg[f"{q}_cap"], q
 
 
 def test_every_problem_has_description_and_reference():

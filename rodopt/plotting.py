@@ -1,0 +1,482 @@
+"""Figures of equilibria, convergence tables, branches and speed/accuracy studies.
+
+matplotlib is imported inside the functions, so that solving never pays for it, and
+pyplot is never touched: every figure is a ``matplotlib.figure.Figure`` on its own Agg
+canvas.  This works headless and leaves the user's backend (and pyplot's figure
+registry) alone; in a notebook, display the returned figure with ``display(fig)``.
+
+Every function returns the ``Figure`` and, if ``path`` is given, also writes it
+atomically (temporary file in the same directory, then ``os.replace``); the format
+follows the file suffix (``.png`` by default, ``.pdf``, ``.svg`` ...).
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping, Optional, Sequence
+
+import numpy as np
+
+from ._atomic import atomic_open
+
+__all__ = ["plot_result", "plot_convergence", "plot_branch", "plot_speed_vs_error"]
+
+DPI = 120
+#: frames are drawn at about this many evenly spaced edges
+FRAME_COUNT = 12
+D2_COLOR, D3_COLOR = "tab:red", "tab:green"
+ROD_COLOR, REF_COLOR = "tab:blue", "0.25"
+
+
+def _figure(figsize=(7.0, 5.2)):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path) -> None:
+    if path is None:
+        return
+    path = Path(os.fspath(path))
+    fmt = path.suffix[1:].lower() or "png"
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise ValueError(f"cannot write {str(path)!r}: unknown image format {fmt!r} "
+                         f"(expected one of: {', '.join(sorted(supported))})")
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format=fmt, dpi=DPI)
+
+
+def _is_problem(obj) -> bool:
+    return hasattr(obj, "reference") and hasattr(obj, "scene") and hasattr(obj, "solve")
+
+
+# ---------------------------------------------------------------------------- equilibrium
+
+def _frame_edges(N: int, frames_every: Optional[int]) -> np.ndarray:
+    if frames_every is None:
+        return np.unique(np.rint(np.linspace(0, N - 1, min(FRAME_COUNT, N))).astype(int))
+    if isinstance(frames_every, bool) or not isinstance(frames_every, (int, np.integer)) \
+            or frames_every < 0:
+        raise ValueError(f"frames_every must be a non-negative integer (0: no frames), "
+                         f"got {frames_every!r}")
+    if frames_every == 0:
+        return np.zeros(0, int)
+    return np.arange(frames_every // 2, N, frames_every)
+
+
+def _support_markers(scene) -> list:
+    """(end index 0 | -1, marker, label) for each end support."""
+    from .scene import Clamp, Pin
+    out = []
+    for idx, name in ((0, "start"), (-1, "end")):
+        s = getattr(scene, name, None)
+        if isinstance(s, Clamp):
+            out.append((idx, "s", "clamp"))
+        elif isinstance(s, Pin):
+            out.append((idx, "^", "pin"))
+    return out
+
+
+def _title_lines(result, problem, title, cmp) -> list[str]:
+    name = title or (problem.name if problem is not None else "rodopt equilibrium")
+    lines = [f"{name}   (N = {result.N}, {result.stats.model} model)"]
+    verdict = result.stability.verdict
+    lines.append(f"E = {result.energy:.10g}   status: {result.status}   stability: {verdict}")
+    if cmp is not None:
+        lines.append(f"vs reference: shape {cmp.shape_error:.2e}, energy {cmp.energy_error:.2e}, "
+                     f"tip {cmp.tip_error:.2e}")
+    return lines
+
+
+def plot_result(result, reference=None, path=None, frames_every: Optional[int] = None,
+                title: Optional[str] = None):
+    """The equilibrium, its material frames and the continuum reference.
+
+    Planar results (all ``z ≈ 0``) are drawn in the x–y plane with equal aspect, others
+    in 3D with nearly equal aspect.  Short ``d2`` (red) and ``d3`` (green) segments are
+    drawn from the midpoints of about 12 evenly spaced edges; in 2D a director normal to
+    the plane is marked ⊙ (towards +z) or ⊗ (towards −z).  The reference (dashed) is
+    ``reference.shape(linspace(0, L, 400))``.  The title gives the problem, N, the model,
+    the energy, the status, the stability verdict and the errors against the reference.
+
+    Parameters
+    ----------
+    result : Result
+    reference : continuum reference or Problem, optional
+        Anything with ``shape(s)``, ``energy`` and ``tip`` (``rodopt.references``), or a
+        ``rodopt.problems.Problem`` (its name goes in the title, its reference is drawn).
+    path : str or path-like, optional
+        Write the figure there (format from the suffix).
+    frames_every : int, optional
+        Draw the frame at every ``frames_every``-th edge instead (0: no frames).
+    title : str, optional
+        First title line (default: the problem name).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    problem = None
+    if reference is not None and _is_problem(reference):
+        problem, reference = reference, reference.reference
+    X = np.asarray(result.positions, float)
+    F = np.asarray(result.frames, float)
+    L = float(result.scene.rod.length)
+    N = F.shape[0]
+    ref = None
+    cmp = None
+    if reference is not None:
+        ref = np.asarray(reference.shape(np.linspace(0.0, L, 400)), float)
+        from .compare import compare
+        cmp = compare(result, reference)
+    pts = X if ref is None else np.vstack([X, ref])
+    finite = pts[np.all(np.isfinite(pts), axis=1)]
+    planar = finite.size == 0 or bool(np.all(np.abs(finite[:, 2]) <= 1e-9 * L))
+    span = np.ptp(finite, axis=0) if finite.size else np.ones(3)
+    a = 0.06 * max(float(span.max()), 0.25 * L)     # length of the director segments
+    edges = _frame_edges(N, frames_every)
+    M = 0.5 * (X[edges] + X[edges + 1])
+
+    fig = _figure()
+    if planar:
+        ax = fig.add_subplot()
+        _draw_planar(ax, X, ref, M, F[edges], a, N)
+    else:
+        ax = fig.add_subplot(projection="3d")
+        _draw_spatial(ax, X, ref, M, F[edges], a, N, finite)
+    for idx, marker, label in _support_markers(result.scene):
+        p = X[idx]
+        if planar:
+            ax.plot(p[0], p[1], marker, color="k", ms=8, mfc="none", mew=1.5, zorder=6)
+        else:
+            ax.plot([p[0]], [p[1]], [p[2]], marker, color="k", ms=8, mfc="none", mew=1.5)
+    lines = _title_lines(result, problem, title, cmp)
+    ax.set_title("\n".join(lines), fontsize=9.5, loc="left",
+                 color="k" if result.success else "firebrick")
+    ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    _save(fig, path)
+    return fig
+
+
+def _draw_planar(ax, X, ref, M, Fe, a, N) -> None:
+    from matplotlib.collections import LineCollection
+    if ref is not None:
+        # on top of the (thicker) rod: at small errors it would otherwise be hidden
+        ax.plot(ref[:, 0], ref[:, 1], "--", color=REF_COLOR, lw=1.2, label="continuum reference",
+                zorder=5)
+    ax.plot(X[:, 0], X[:, 1], "-", color=ROD_COLOR, lw=3.0, alpha=0.75, zorder=3,
+            marker="o" if N <= 80 else None, ms=3, label=f"rodopt (N = {N})")
+    for k, (col, name) in enumerate(((D2_COLOR, "d2"), (D3_COLOR, "d3")), start=1):
+        d = Fe[:, :, k]
+        inplane = np.linalg.norm(d[:, :2], axis=1) > 0.3
+        if inplane.any():
+            seg = np.stack([M[inplane, :2], M[inplane, :2] + a * d[inplane, :2]], axis=1)
+            ax.add_collection(LineCollection(seg, colors=col, lw=1.6, zorder=4, label=name))
+        up, down = ~inplane & (d[:, 2] > 0), ~inplane & (d[:, 2] <= 0)
+        label = f"{name} ⊥ plane (⊙ +z, ⊗ −z)"
+        if up.any():
+            ax.plot(M[up, 0], M[up, 1], ls="none", marker=r"$\odot$", ms=7, color=col, zorder=4,
+                    label=label)
+        if down.any():
+            ax.plot(M[down, 0], M[down, 1], ls="none", marker=r"$\otimes$", ms=7, color=col,
+                    zorder=4, label=None if up.any() else label)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.grid(True, lw=0.4, alpha=0.5)
+
+
+def _draw_spatial(ax, X, ref, M, Fe, a, N, finite) -> None:
+    ax.plot(X[:, 0], X[:, 1], X[:, 2], "-", color=ROD_COLOR, lw=3.0, alpha=0.75,
+            marker="o" if N <= 80 else None, ms=3, label=f"rodopt (N = {N})")
+    if ref is not None:         # after the rod, so that it stays visible on top of it
+        ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color=REF_COLOR, lw=1.2,
+                label="continuum reference")
+    for k, (col, name) in enumerate(((D2_COLOR, "d2"), (D3_COLOR, "d3")), start=1):
+        for j, (m, d) in enumerate(zip(M, Fe[:, :, k])):
+            q = m + a * d
+            ax.plot([m[0], q[0]], [m[1], q[1]], [m[2], q[2]], "-", color=col, lw=1.6,
+                    label=name if j == 0 else None)
+    lo = finite.min(axis=0) - a if finite.size else -np.ones(3)
+    hi = finite.max(axis=0) + a if finite.size else np.ones(3)
+    rng = hi - lo
+    # equal aspect, except that a flat direction is widened to 15 % of the largest
+    rng_shown = np.maximum(rng, 0.15 * rng.max())
+    mid = 0.5 * (lo + hi)
+    ax.set_xlim(mid[0] - rng_shown[0] / 2, mid[0] + rng_shown[0] / 2)
+    ax.set_ylim(mid[1] - rng_shown[1] / 2, mid[1] + rng_shown[1] / 2)
+    ax.set_zlim(mid[2] - rng_shown[2] / 2, mid[2] + rng_shown[2] / 2)
+    ax.set_box_aspect(tuple(rng_shown))
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+
+
+# ---------------------------------------------------------------------------- convergence
+
+def plot_convergence(table, path=None, title: Optional[str] = None):
+    """Log-log errors against N for energy, shape, tip and reaction, with the fitted order
+    in the legend and an N⁻² guide line.
+
+    Series that are NaN or zero at every N are left out; N at which the solve did not
+    converge are marked by a vertical line.
+
+    Parameters
+    ----------
+    table : ConvergenceTable
+        ``rodopt.convergence.convergence_table(...)``.
+    path : str or path-like, optional
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .convergence import QUANTITIES, fitted_order
+    Ns = np.asarray(table.Ns, float)
+    if Ns.size == 0:
+        raise ValueError("the convergence table has no N values")
+    fig = _figure((6.4, 4.8))
+    ax = fig.add_subplot()
+    firsts = []
+    # hollow markers of decreasing size: series that coincide (e.g. shape and tip errors
+    # of a cantilever) stay visible
+    markers = dict(zip(QUANTITIES, [("o", 9), ("s", 7), ("D", 5), ("^", 5)]))
+    for q in QUANTITIES:
+        e = np.asarray(table.errors.get(q, []), float)
+        if e.size != Ns.size:
+            continue
+        ok = np.isfinite(e) & (e > 0)
+        if not ok.any():
+            continue
+        p = (table.orders or {}).get(q)
+        p = fitted_order(Ns, e) if p is None else p
+        if np.nanmax(e[ok]) < 1e-10:
+            note = "round-off"
+        elif np.isfinite(p):
+            note = f"order {p:.2f}"
+        else:
+            note = "order n/a"
+        marker, ms = markers[q]
+        ax.loglog(Ns[ok], e[ok], "-", marker=marker, ms=ms, mfc="none", mew=1.4,
+                  label=f"{q} ({note})")
+        if np.nanmax(e[ok]) >= 1e-10:
+            firsts.append(e[ok][0] * (Ns[ok][0] / Ns[0]) ** 2)
+    if firsts:
+        guide = math.exp(float(np.mean(np.log(firsts)))) * (Ns / Ns[0]) ** -2.0
+        ax.loglog(Ns, guide, ":", color="0.35", lw=1.5, label="N⁻² guide")
+    else:
+        ax.text(0.5, 0.5, "no finite nonzero errors", transform=ax.transAxes, ha="center",
+                va="center", color="firebrick")
+        ax.set_xscale("log")
+    failed = [N for N, s in zip(table.Ns, table.statuses) if s != "converged"]
+    for i, N in enumerate(failed):
+        ax.axvline(N, color="firebrick", lw=0.8, alpha=0.6,
+                   label="not converged" if i == 0 else None)
+    ax.set_xlabel("N (edges)")
+    ax.set_ylabel("error against the continuum reference")
+    ax.set_title(title or f"{table.problem}: convergence", fontsize=10)
+    ax.grid(True, which="both", lw=0.4, alpha=0.5)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+    return fig
+
+
+# -------------------------------------------------------------------------------- branches
+
+BRANCH_QUANTITIES = ("energy", "tip", "reaction")
+
+
+def _branch_series(branch, quantity: str, support: Optional[str]) -> list:
+    if quantity == "energy":
+        return [("energy", np.asarray(branch.energy, float))]
+
+    def varying(V, names):
+        V = np.asarray(V, float).reshape(len(branch.parameter), -1)
+        scale = max(1.0, float(np.nanmax(np.abs(V))) if V.size else 1.0)
+        keep = [j for j in range(V.shape[1]) if np.nanmax(V[:, j]) - np.nanmin(V[:, j]) > 1e-9 * scale]
+        if not keep:
+            return [(names[0].rsplit(" ", 1)[0] + " |·|", np.linalg.norm(V, axis=1))]
+        return [(names[j], V[:, j]) for j in keep]
+
+    if quantity == "tip":
+        return varying(branch.tip, ["tip x", "tip y", "tip z"])
+    names = list(branch.reactions[0]) if branch.reactions else []
+    if not names:
+        raise ValueError("the branch has no reactions (no Clamp or Pin)")
+    support = support or names[0]
+    if support not in names:
+        raise ValueError(f"support must be one of {names}, got {support!r}")
+    force = np.array([r[support].force for r in branch.reactions])
+    return varying(force, [f"{support} force {c}" for c in "xyz"])
+
+
+def _point_class(verdict: str) -> str:
+    if verdict in ("stable", "unstable", "degenerate"):
+        return verdict
+    return "unknown"
+
+
+def plot_branch(branch, path=None, quantity: str = "energy", support: Optional[str] = None,
+                parameter_label: str = "parameter", title: Optional[str] = None):
+    """A quantity along an equilibrium branch: stable parts solid, unstable parts dashed
+    with × at the unstable points, degenerate points (bifurcations, critical points) as
+    black diamonds, points of unknown stability dotted; the folds of an arclength branch
+    (``branch.folds``) as vertical dash-dotted lines.  Points are joined in branch order,
+    so a branch that turns back at a fold is drawn as it was followed.
+
+    Parameters
+    ----------
+    branch : Branch
+        ``rodopt.continuation(...)``.
+    path : str or path-like, optional
+    quantity : {"energy", "tip", "reaction"}
+        ``"tip"``: the components of the last node that vary along the branch;
+        ``"reaction"``: the varying force components of ``support``.
+    support : str, optional
+        ``"start"`` or ``"end"`` (default: the first support with a reaction).
+    parameter_label : str
+        x-axis label.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.lines import Line2D
+    if quantity not in BRANCH_QUANTITIES:
+        raise ValueError(f"quantity must be one of {', '.join(BRANCH_QUANTITIES)}, got {quantity!r}")
+    p = np.asarray(branch.parameter, float)
+    if p.size == 0:
+        raise ValueError("the branch has no points")
+    series = _branch_series(branch, quantity, support)
+    cls = [_point_class(v) for v in branch.verdict]
+    fig = _figure((6.4, 4.8))
+    ax = fig.add_subplot()
+    styles = {"solid": "-", "dashed": "--", "dotted": ":"}
+    used = set()
+    for k, (name, y) in enumerate(series):
+        color = f"C{k}"
+        ax.plot([], [], "-", color=color, lw=2, label=name)
+        seg_style = []
+        for i in range(len(p) - 1):
+            a, b = cls[i], cls[i + 1]
+            if "unstable" in (a, b):
+                seg_style.append("dashed")
+            elif a in ("stable", "degenerate") and b in ("stable", "degenerate"):
+                seg_style.append("solid")
+            else:
+                seg_style.append("dotted")
+        i = 0
+        while i < len(seg_style):      # one polyline per run of equal style (clean dashes)
+            j = i
+            while j + 1 < len(seg_style) and seg_style[j + 1] == seg_style[i]:
+                j += 1
+            ax.plot(p[i:j + 2], y[i:j + 2], styles[seg_style[i]], color=color, lw=2)
+            used.add(seg_style[i])
+            i = j + 1
+        c = np.array(cls)
+        st = c == "stable"
+        if st.any() and len(p) <= 40:      # show the sampling, unless it is dense
+            ax.plot(p[st], y[st], "o", color=color, ms=3.5)
+        un = c == "unstable"
+        if un.any():
+            ax.plot(p[un], y[un], "x", color=color, ms=7, mew=1.8)
+            used.add("dashed")
+        dg = c == "degenerate"
+        if dg.any():
+            ax.plot(p[dg], y[dg], "D", color="k", ms=6)
+            used.add("degenerate")
+    for i, f in enumerate(getattr(branch, "folds", None) or []):
+        ax.axvline(f, color="0.4", ls="-.", lw=0.9, label="fold" if i == 0 else None)
+    proxies = []
+    if "solid" in used:
+        proxies.append(Line2D([], [], color="k", ls="-", label="stable"))
+    if "dashed" in used:
+        proxies.append(Line2D([], [], color="k", ls="--", marker="x", label="unstable"))
+    if "degenerate" in used:
+        proxies.append(Line2D([], [], color="k", ls="none", marker="D", label="degenerate"))
+    if "dotted" in used or (len(p) == 1 and cls[0] == "unknown"):
+        proxies.append(Line2D([], [], color="k", ls=":", label="stability unknown"))
+    handles, labels = ax.get_legend_handles_labels()
+    ax.legend(handles + proxies, labels + [h.get_label() for h in proxies], fontsize=8)
+    ax.set_xlabel(parameter_label)
+    ax.set_ylabel({"energy": "energy", "tip": "tip position", "reaction": "reaction force"}[quantity])
+    head = title or f"branch: {quantity} ({len(p)} points)"
+    if not branch.complete:
+        msg = branch.message if len(branch.message) <= 90 else branch.message[:87] + "..."
+        head += f"\nincomplete: {msg}"
+    ax.set_title(head, fontsize=10)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    _save(fig, path)
+    return fig
+
+
+# ------------------------------------------------------------------------- speed vs error
+
+def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Optional[str] = None,
+                        xlabel: str = "total time [s]", ylabel: str = "error"):
+    """Log-log error against time, one series per ``label`` (a variant, a peer code ...).
+
+    Parameters
+    ----------
+    rows : sequence of mappings
+        Each with ``label`` (str), ``seconds`` (> 0) and ``error`` (> 0); an optional
+        ``N`` is written next to its point.  Points with a non-finite or non-positive
+        time or error cannot be drawn on log axes and are left out.  Within a series,
+        points are joined in order of increasing time.
+    path : str or path-like, optional
+    title, xlabel, ylabel : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    groups: dict[str, list] = {}
+    for i, row in enumerate(rows):
+        missing = [k for k in ("label", "seconds", "error") if k not in row]
+        if missing:
+            raise ValueError(f"rows[{i}]: missing key {missing[0]!r} "
+                             "(each row needs label, seconds and error)")
+        try:
+            t, e = float(row["seconds"]), float(row["error"])
+        except (TypeError, ValueError):
+            raise ValueError(f"rows[{i}]: seconds and error must be numbers, got "
+                             f"{row['seconds']!r} and {row['error']!r}") from None
+        groups.setdefault(str(row["label"]), []).append((t, e, row.get("N")))
+    if not groups:
+        raise ValueError("rows is empty")
+    fig = _figure((6.4, 4.8))
+    ax = fig.add_subplot()
+    markers = "osD^v<>ph*"
+    drawn = 0
+    for k, (label, pts) in enumerate(groups.items()):
+        pts = sorted(((t, e, n) for t, e, n in pts if math.isfinite(t) and math.isfinite(e)
+                      and t > 0 and e > 0), key=lambda r: r[0])
+        if not pts:
+            continue
+        t = np.array([r[0] for r in pts])
+        e = np.array([r[1] for r in pts])
+        line, = ax.loglog(t, e, "-", marker=markers[k % len(markers)], ms=5, label=label)
+        drawn += 1
+        for ti, ei, n in pts:
+            if n is not None:
+                ax.annotate(f"{n}", (ti, ei), textcoords="offset points", xytext=(4, 4),
+                            fontsize=7, color=line.get_color())
+    if drawn == 0:
+        ax.text(0.5, 0.5, "no positive finite (time, error) points", transform=ax.transAxes,
+                ha="center", va="center", color="firebrick")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    else:
+        ax.legend(fontsize=8)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title or "error against time", fontsize=10)
+    ax.grid(True, which="both", lw=0.4, alpha=0.5)
+    _save(fig, path)
+    return fig
