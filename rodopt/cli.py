@@ -1,4 +1,4 @@
-"""Command line: ``rodopt list | solve | convergence | plot | export``.
+"""Command line: ``rodopt list | solve | convergence | plot | export | study``.
 
 Exit codes: 0 success, 1 a solve did not converge, 2 bad input (a clear message on stderr).
 ``plot`` and ``export`` still write their file when the solve did not converge (the plot's
@@ -28,6 +28,8 @@ EXAMPLES = {
              "  rodopt plot euler-pinned --N 100 --set delta=0.5 --out strut.png\n"
              "  rodopt plot clamped-loop --out loop.svg --json\n"
              "  rodopt plot path/to/my-problem.toml --out mine.png\n"),
+    "study": ("examples:\n  rodopt study                 # regenerate results/ (about 10 minutes)\n"
+              "  rodopt study --quick --out /tmp/r   # a fast smoke run\n"),
     "export": ("examples:\n  rodopt export cantilever-tip-load --out shape.csv\n"
                "  rodopt export euler-clamped --N 400 --out strut.vtp     # open in ParaView\n"
                "  rodopt export euler-pinned --set delta=0.5 --out strut.npz --json\n"),
@@ -207,6 +209,17 @@ def cmd_convergence(args) -> int:
     return 0 if table.all_success else 1
 
 
+def cmd_study(args) -> int:
+    from pathlib import Path
+    from .study import run
+    if args.repeat < 1:
+        raise ValueError(f"--repeat must be >= 1, got {args.repeat}")
+    run(Path(args.out), quick=args.quick, repeat=args.repeat)
+    print(f"wrote {args.out}/speed-vs-error.md"
+          + ("" if args.quick else f", {args.out}/convergence.md, {args.out}/stability.md"))
+    return 0
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a problem parameter (repeatable)")
@@ -260,6 +273,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
     _common(s)
     s.set_defaults(func=cmd_export)
+    s = sub.add_parser("study", help="regenerate results/: speed vs error, convergence, stability",
+                       epilog=EXAMPLES["study"], formatter_class=fmt)
+    s.add_argument("--out", default="results", help="output folder (default results)")
+    s.add_argument("--quick", action="store_true", help="fewer N and no reports (smoke run)")
+    s.add_argument("--repeat", type=int, default=7, help="repetitions per timing (median)")
+    s.set_defaults(func=cmd_study)
     return p
 
 

@@ -3,7 +3,8 @@
 * ``convergence.md`` — each named problem's errors against its reference over N, with
   the fitted orders (issue 3);
 * ``stability.md`` and ``branch-*.png`` — critical loads against published values and
-  the branches through them (issue 4).
+  the branches through them (issue 4);
+* ``shape-*.png`` — named problems drawn over their references (the README's pictures).
 """
 from __future__ import annotations
 
@@ -40,6 +41,19 @@ def convergence_report(out: Path, Ns=CONVERGENCE_NS) -> str:
     text = "\n".join(parts) + "\n"
     atomic_write_text(out / "convergence.md", text)
     return text
+
+
+def shape_figures(out: Path) -> list[str]:
+    """The README's pictures: named problems solved and drawn over their references."""
+    from .plotting import plot_result
+    names = []
+    for name, N in (("cantilever-tip-load", 40), ("helix", 40), ("clamped-loop", 60)):
+        prob = load_problem(name)
+        res = prob.solve(N)
+        fname = f"shape-{name}.png"
+        plot_result(res, prob, out / fname)
+        names.append(fname)
+    return names
 
 
 def _pinned(P):

@@ -9,7 +9,6 @@ CasADi graph and IPOPT solver creation.
 """
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import math
@@ -261,19 +260,10 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
                  for r in data["pyelastica"]]
     plot_speed_vs_error(rows, out / "speed-vs-error.png")
     if not quick:
-        from .reports import convergence_report, stability_report
-        for name, fn in (("convergence report", convergence_report), ("stability report", stability_report)):
+        from .reports import convergence_report, shape_figures, stability_report
+        for name, fn in (("shape figures", shape_figures), ("convergence report", convergence_report),
+                         ("stability report", stability_report)):
             if progress:
                 sys.stderr.write(f"{name} ...\n")
             fn(out)
     return data
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="rodopt study")
-    ap.add_argument("--out", default="results")
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--repeat", type=int, default=7)
-    a = ap.parse_args(argv)
-    run(Path(a.out), quick=a.quick, repeat=a.repeat)
-    return 0

@@ -63,3 +63,13 @@ def test_help_has_examples(capsys):
             main([cmd, "--help"])
         assert e.value.code == 0
         assert "example" in capsys.readouterr().out
+
+
+def test_study_quick(capsys, tmp_path):
+    """`rodopt study --quick` writes the speed-vs-error report, JSON and plot."""
+    code, out, _ = run(capsys, "study", "--quick", "--repeat", "1", "--out", str(tmp_path))
+    assert code == 0 and "speed-vs-error.md" in out
+    md = (tmp_path / "speed-vs-error.md").read_text()
+    assert "solve_bvp" in md and "rodopt Richardson" in md and "cores" in md
+    assert (tmp_path / "speed-vs-error.png").stat().st_size > 1000
+    assert json.loads((tmp_path / "speed-vs-error.json").read_text())["targets"]
