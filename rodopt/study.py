@@ -109,17 +109,43 @@ def cheapest(rows: list[dict], label: str, target: float, key: str = "seconds") 
     return min(ok, key=lambda r: r[key]) if ok else None
 
 
-def target_table(rows: list[dict]) -> list[dict]:
-    """Time to reach each target tip error, rodopt's best variant against solve_bvp."""
+def _interleaved(fa: Callable[[], object], fb: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """Medians of two workloads timed alternately (a, b, a, b, ...), so that a change of
+    machine load affects both alike."""
+    ta, tb = [], []
+    for _ in range(repeat):
+        for f, out in ((fa, ta), (fb, tb)):
+            t = time.perf_counter()
+            f()
+            out.append(time.perf_counter() - t)
+    return statistics.median(ta), statistics.median(tb)
+
+
+def _options(label: str, N: int) -> tuple[dict, int]:
+    return VARIANTS[label][0], N
+
+
+def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
+    """Time to reach each target tip error: the cheapest rodopt variant against the
+    cheapest solve_bvp tolerance, then both re-timed interleaved for the ratio."""
     out = []
     labels = [l for l in VARIANTS]
+    scene = _cantilever()
     for target in TARGETS:
         peer = cheapest(rows, "scipy solve_bvp", target)
         best_warm = min((r for l in labels if (r := cheapest(rows, l, target))), key=lambda r: r["seconds"],
                         default=None)
         best_cold = min((r for l in labels if (r := cheapest(rows, l, target, "cold_seconds"))),
                         key=lambda r: r["cold_seconds"], default=None)
-        out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold})
+        ratio = None
+        if peer and best_warm:
+            opts, N = _options(best_warm["label"], best_warm["N"])
+            solve(scene, N, **opts)  # make sure the NLP is built
+            a, b = _interleaved(lambda: solve(scene, N, **opts),
+                                lambda: _peers.cantilever_solve_bvp(2.0, peer["tol"]), repeat)
+            ratio = {"rodopt": a, "solve_bvp": b, "ratio": a / b}
+        out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold,
+                    "interleaved": ratio})
     return out
 
 
@@ -180,17 +206,21 @@ def render(data: dict) -> str:
          "Timings are medians of repeated whole solves in one process; *warm* = NLP already "
          "built for that structure, *cold* = first call including the build.", "",
          "## Planar cantilever α = PL²/B = 2: time to reach a tip error", "",
-         "| target tip error | solve_bvp (s) | rodopt warm (s) | variant, N | ratio warm/solve_bvp "
-         "| rodopt cold (s) | variant, N | ratio cold/solve_bvp |",
-         "|---|---|---|---|---|---|---|---|"]
+         "| target tip error | solve_bvp tol | solve_bvp s | rodopt warm s | variant, N "
+         "| **ratio warm / solve_bvp** | rodopt cold s | variant, N | ratio cold / solve_bvp |",
+         "|---|---|---|---|---|---|---|---|---|"]
     for t in data["targets"]:
-        p, w, c = t["peer"], t["warm"], t["cold"]
-        ps = p["seconds"] if p else None
-        L.append(f"| {t['target']:.0e} | {_fmt(ps)} | {_fmt(w and w['seconds'])} | "
+        p, w, c, iv = t["peer"], t["warm"], t["cold"], t.get("interleaved")
+        ps = iv["solve_bvp"] if iv else (p["seconds"] if p else None)
+        L.append(f"| {t['target']:.0e} | {p['tol']:.0e} | {_fmt(ps)} | "
+                 f"{_fmt(iv['rodopt'] if iv else None)} | "
                  f"{w['label'] + ', ' + str(w['N']) if w else '—'} | "
-                 f"{_fmt(w['seconds'] / ps if (w and ps) else None, '.2f')} | "
+                 f"**{_fmt(iv['ratio'] if iv else None, '.2f')}** | "
                  f"{_fmt(c and c['cold_seconds'])} | {c['label'] + ', ' + str(c['N']) if c else '—'} | "
                  f"{_fmt(c['cold_seconds'] / ps if (c and ps) else None, '.2f')} |")
+    L += ["", "Warm ratio: rodopt (NLP built for that structure) and solve_bvp re-timed "
+          "interleaved, 15 times each, medians. Cold: the first call, including building "
+          "the CasADi graph and the IPOPT solver, against the same solve_bvp time."]
     L += ["", "## All variants and peers (cantilever α = 2)", "",
           "| variant | N / tol | warm s | cold s | iterations | tip error | status |",
           "|---|---|---|---|---|---|---|"]
