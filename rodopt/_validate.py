@@ -41,10 +41,11 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {tuple(a)}")
     if unit:
-        n = float(np.linalg.norm(a))
-        if n < 1e-12:
+        big = float(np.max(np.abs(a)))
+        if big == 0.0:
             raise ValueError(f"{name} must be a nonzero direction, got {tuple(a)}")
-        a = a / n
+        a = a / big  # scale first: the norm of (1e200, 1e200, 0) overflows
+        a = a / float(np.linalg.norm(a))
     return (float(a[0]), float(a[1]), float(a[2]))
 
 

@@ -68,9 +68,38 @@ def _default_curve(scene: Scene, N: int) -> np.ndarray:
         return pa + np.outer(xc, c) + np.outer(yw, w)
     if fixed_a:
         t = np.asarray(a.tangent) if isinstance(a, Clamp) else _line_direction(scene)
+        if isinstance(a, Clamp) and isinstance(b, Free) and b.moment == 0.0 and not scene.loads:
+            hanging = _hanging_curve(t, np.asarray(b.force) * L * L / scene.rod.bending, s)
+            if hanging is not None:
+                return np.asarray(a.position) / L + hanging
         return np.asarray(a.position) / L + np.outer(s, t)
     t = np.asarray(b.tangent) if isinstance(b, Clamp) else _line_direction(scene)
     return np.asarray(b.position) / L - np.outer(1.0 - s, t)
+
+
+def _hanging_curve(t0: np.ndarray, F: np.ndarray, s: np.ndarray) -> Optional[np.ndarray]:
+    """Cantilever under a large tip load α = |F|L²/B: it hangs along the load beyond a
+    clamp boundary layer of length ~2/√α.  The guess turns the tangent uniformly from t0
+    to the load direction over that length, then runs straight (units of L); None for
+    moderate loads (α < 30), where the straight rod is the better start."""
+    alpha = float(np.linalg.norm(F))
+    if alpha < 30.0:
+        return None
+    f = F / alpha
+    c = float(np.clip(np.dot(t0, f), -1.0, 1.0))
+    w = f - c * t0
+    if np.linalg.norm(w) < 1e-9:  # load along the tangent: straight is right (or a buckling start)
+        return None
+    w /= np.linalg.norm(w)
+    gamma = math.acos(c)
+    ell = min(1.0, 2.0 / math.sqrt(alpha))
+    ang = gamma * np.minimum(s, ell) / ell
+    # integrate the tangent cos(ang) t0 + sin(ang) w exactly along s
+    k = gamma / ell
+    inside = np.minimum(s, ell)
+    X = np.outer(np.sin(k * inside) / k, t0) + np.outer((1.0 - np.cos(k * inside)) / k, w)
+    X += np.outer(np.maximum(s - ell, 0.0), f)
+    return X
 
 
 def _line_direction(scene: Scene) -> np.ndarray:

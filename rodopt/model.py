@@ -36,7 +36,10 @@ def _kind(s) -> str:
 
 
 def _in_plane(v) -> bool:
-    return abs(v[2]) <= 1e-12 * max(1.0, float(np.linalg.norm(v)))
+    """z-component negligible relative to the vector itself (scale-free: a 1e-18 N force
+    on a micro-wire is not 'zero')."""
+    v = np.asarray(v, dtype=float)
+    return abs(v[2]) <= 1e-12 * float(np.max(np.abs(v)))
 
 
 def _planar_clamp_angle(c: Clamp) -> float:

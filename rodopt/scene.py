@@ -63,8 +63,13 @@ class Rod:
         nu = finite_scalar("poisson_ratio", poisson_ratio)
         if not -1.0 < nu <= 0.5:
             raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
-        inertia = math.pi * r**4 / 4.0
-        return cls(length=length, bending=e * inertia, twisting=e / (2.0 * (1.0 + nu)) * 2.0 * inertia)
+        try:
+            inertia = math.pi * r**4 / 4.0
+            B, C = e * inertia, e / (2.0 * (1.0 + nu)) * 2.0 * inertia
+        except OverflowError:
+            raise ValueError(f"Rod.circular: E·πr⁴/4 overflows for radius={r!r}, "
+                             f"youngs_modulus={e!r}; use consistent smaller units") from None
+        return cls(length=length, bending=B, twisting=C)
 
 
 def _default_normal(t: np.ndarray) -> np.ndarray:
@@ -266,6 +271,16 @@ class Scene:
             raise ValueError("Scene.start and Scene.end are both Free: at least one end must be "
                              "a Clamp or a Pin (otherwise the rod floats away)")
         if not (_fixes_position(a) and _fixes_position(b)):
+            held = a if _fixes_position(a) else b
+            if held.slide is not None:
+                total = np.asarray(a.force) + np.asarray(b.force) + L * sum(
+                    (np.asarray(q.force_per_length) for q in self.loads), np.zeros(3))
+                along = float(np.dot(total, held.slide))
+                if abs(along) > 1e-12 * max(float(np.max(np.abs(total))), 1e-300):
+                    raise ValueError(
+                        f"no equilibrium: the only support slides along {held.slide} and the net "
+                        f"dead load has a component {along:.6g} along it (Scene loads); fix the "
+                        "support (slide=None) or balance the load")
             return
         pa, pb = np.array(a.position), np.array(b.position)
         da = None if a.slide is None else np.array(a.slide)

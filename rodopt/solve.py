@@ -60,6 +60,8 @@ def structure_of(scene: Scene, N: int, *, length_mode: str = "equal", variant: s
         raise ValueError(f"mesh_bound must be >= 1 (max r_i <= mesh_bound·L/N), got {mesh_bound}")
     pen = ()
     if length_mode == "penalty":
+        if not isinstance(penalty, (tuple, list)) or len(penalty) != 2:
+            raise ValueError(f"penalty must be a pair (alpha, beta), got {penalty!r}")
         alpha, beta = (finite_scalar("penalty[0] (alpha)", penalty[0]),
                        finite_scalar("penalty[1] (beta)", penalty[1]))
         if not (0 < alpha < 2 and 0 < beta < 1):
@@ -86,13 +88,45 @@ def structure_of(scene: Scene, N: int, *, length_mode: str = "equal", variant: s
 
 
 def _ipopt_options(tol: float, max_iter: int, verbose: bool, extra: Optional[dict]) -> dict:
-    opts = {"tol": finite_scalar("tol", tol, positive=True),
-            "acceptable_tol": max(1e-6, tol), "max_iter": int(max_iter),
+    tol = finite_scalar("tol", tol, positive=True)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+        raise ValueError(f"max_iter must be an integer >= 0, got {max_iter!r}")
+    opts = {"tol": tol, "acceptable_tol": max(1e-6, tol), "max_iter": int(max_iter),
             "print_level": 5 if verbose else 0, "sb": "yes"}
-    if int(max_iter) < 0:
-        raise ValueError(f"max_iter must be >= 0, got {max_iter}")
+    if extra is not None and not isinstance(extra, dict):
+        raise ValueError(f"ipopt must be a dict of IPOPT options, got {type(extra).__name__}")
+    for k, v in (extra or {}).items():
+        if not isinstance(k, str):
+            raise ValueError(f"ipopt: option names must be strings, got {k!r}")
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"ipopt: option {k!r} must be finite, got {v!r}")
+        if not isinstance(v, (str, int, float)) or isinstance(v, bool):
+            raise ValueError(f"ipopt: option {k!r} must be a number or a string, got {v!r}")
     opts.update(extra or {})
     return opts
+
+
+def _check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
+    """Checks that need N or the scaled numbers, before IPOPT runs."""
+    if not np.all(np.isfinite(p)):
+        raise ValueError("the nondimensional scene is not finite (forces·L²/B, moments·L/B or "
+                         "loads·L³/B overflow): express the scene in more balanced units")
+    if isinstance(scene, Ring):
+        dturns = abs(scene.turns)
+    else:
+        ta = scene.start.turns if isinstance(scene.start, Clamp) else 0.0
+        tb = scene.end.turns if isinstance(scene.end, Clamp) else 0.0
+        dturns = abs(tb - ta) if st.model == "framed" else 0.0
+    if st.model == "framed" and 2.0 * dturns >= st.N:
+        raise ValueError(f"N = {st.N} cannot resolve {dturns:g} turns of imposed twist: the twist per "
+                         f"edge would reach π and alias (the winding would be lost); use N > "
+                         f"{int(2 * dturns)} (N ≥ {int(8 * dturns) + 1} for accuracy)")
+    if st.end_moment and st.variant == "sin":
+        m = abs(scene.end.moment) * scene.rod.length / scene.rod.bending
+        if m / st.N > 1.0:
+            raise ValueError(f"no discrete equilibrium: the sin² bending term resists at most B/h per "
+                             f"node, but the end moment is |M|L/B = {m:.6g} > N = {st.N}; use N > "
+                             f"{int(m)} or variant='tan'")
 
 
 def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: str = "sin",
@@ -158,11 +192,12 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
     choice("graph", graph, ("mx", "sx"))
-    t0 = time.perf_counter()
-    nlp, reused = get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt), graph, bool(jit))
-    build = 0.0 if reused else time.perf_counter() - t0
     ring = isinstance(scene, Ring)
     p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
+    _check_scene_numbers(scene, st, p)
+    t0 = time.perf_counter()
+    nlp, reused = _build(lambda: get_nlp(st, _ipopt_options(tol, max_iter, verbose, ipopt), graph, bool(jit)))
+    build = 0.0 if reused else time.perf_counter() - t0
     warm = False
     raw = getattr(initial, "_raw", None)
     if raw and raw.get("structure") == st:
@@ -197,10 +232,12 @@ def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
     """Solve the levels ``sts`` of one scene in a single IPOPT call; one Result each."""
     for st in sts:
         _check_edge_clamp_reach(scene, st)
-    t0 = time.perf_counter()
-    stack, reused = get_stacked(sts, ipopt)
-    build = 0.0 if reused else time.perf_counter() - t0
     ring = isinstance(scene, Ring)
+    _check_scene_numbers(scene, sts[0], flatten_parameters(
+        ring_parameters(scene, sts[0].N) if ring else scaled_parameters(scene)))
+    t0 = time.perf_counter()
+    stack, reused = _build(lambda: get_stacked(sts, ipopt))
+    build = 0.0 if reused else time.perf_counter() - t0
     x0 = []
     for st, lv in zip(sts, stack.levels):
         p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
@@ -228,6 +265,17 @@ def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
         out.append(_assemble(scene, st, lv, p, x, lam, status, ipstats,
                              build if k == 0 else 0.0, solve_s if k == 0 else 0.0, reused, False))
     return out
+
+
+def _build(make):
+    """Build (or fetch) an NLP; CasADi's construction errors (e.g. an unknown IPOPT option)
+    become a ValueError that says so."""
+    try:
+        return make()
+    except RuntimeError as exc:
+        lines = [l for l in str(exc).splitlines() if l.strip()]
+        raise ValueError("ipopt: building the solver failed (an unknown or invalid IPOPT option?): "
+                         + (lines[-1][:300] if lines else "")) from None
 
 
 def _check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
