@@ -39,11 +39,11 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
     if a.size != 3:
         raise ValueError(f"{name} must have 2 or 3 components, got {a.size}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {tuple(a)}")
+        raise ValueError(f"{name} must be finite, got {tuple(float(x) for x in a)}")
     if unit:
         big = float(np.max(np.abs(a)))
         if big == 0.0:
-            raise ValueError(f"{name} must be a nonzero direction, got {tuple(a)}")
+            raise ValueError(f"{name} must be a nonzero direction, got {tuple(float(x) for x in a)}")
         a = a / big  # scale first: the norm of (1e200, 1e200, 0) overflows
         a = a / float(np.linalg.norm(a))
     return (float(a[0]), float(a[1]), float(a[2]))

@@ -122,11 +122,15 @@ def _check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
                          f"edge would reach π and alias (the winding would be lost); use N > "
                          f"{int(2 * dturns)} (N ≥ {int(8 * dturns) + 1} for accuracy)")
     if st.end_moment and st.variant == "sin":
+        # a sin² node resists a moment of at most B/h (the ghost half cell 2B/h); with other
+        # loads acting the bound is not sharp, so only the certain case is refused
         m = abs(scene.end.moment) * scene.rod.length / scene.rod.bending
-        if m / st.N > 1.0:
-            raise ValueError(f"no discrete equilibrium: the sin² bending term resists at most B/h per "
-                             f"node, but the end moment is |M|L/B = {m:.6g} > N = {st.N}; use N > "
-                             f"{int(m)} or variant='tan'")
+        pure = not scene.loads and not np.any(scene.end.force) and not np.any(scene.start.force)
+        limit = 1.0 if pure else 2.0
+        if m / st.N > limit:
+            raise ValueError(f"no discrete equilibrium: the end moment |M|h/B = {m / st.N:.3g} exceeds "
+                             f"{limit:g}, the most a sin² node resists at N = {st.N}; use N > "
+                             f"{m / limit:.3g} or variant='tan'")
 
 
 def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: str = "sin",
@@ -309,7 +313,7 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
     if status.success and not finite:
         status = st_.make("invalid_number", "the solution contains NaN", status.ipopt)
     elif status.success and viol > FEASIBILITY_TOL:
-        status = st_.make("inaccurate", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
+        status = st_.make("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
                           status.ipopt)
     N = st.N
     if finite:
@@ -324,7 +328,10 @@ def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reus
         X = np.full((N + 1, 3), np.nan)
         frames = np.full((N, 3, 3), np.nan)
         reactions, theta = {}, None
-    stats = Stats(iterations=int(ipstats.get("iter_count", 0)), build_seconds=build,
+    # IPOPT leaves iter_count uninitialised when it stops before its first evaluation
+    # (e.g. Invalid_Option)
+    its = int(ipstats.get("iter_count", 0)) if ipstats.get("n_call_nlp_f", 1) else 0
+    stats = Stats(iterations=its, build_seconds=build,
                   solve_seconds=solve_s, variables=nlp.n_var, constraints=nlp.n_con,
                   model=st.model, length_mode=st.length_mode, variant=st.variant,
                   clamp="/".join(f for f in (st.start_form, st.end_form) if f) or "none",

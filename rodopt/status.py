@@ -12,6 +12,9 @@ _ADVICE = {
     "converged": "converged: the KKT conditions hold to the requested tolerance",
     "inaccurate": ("IPOPT stopped at its 'acceptable' level, not the requested tolerance: "
                    "raise max_iter, loosen tol, or start from a nearby solution (initial=...)"),
+    "infeasible_point": ("IPOPT reported success but the returned point violates the constraints "
+                         "beyond rodopt's check (rodopt.solve.FEASIBILITY_TOL): tighten tol or "
+                         "refine N; reported as status 'inaccurate'"),
     "max_iter": ("maximum iterations reached: raise max_iter, or solve by continuation from a "
                  "smaller load (rodopt.continuation) and pass the previous result as initial="),
     "infeasible": ("IPOPT found the constraints locally infeasible: check that the supports can be "
@@ -67,7 +70,9 @@ def from_ipopt(return_status: str, detail: str = "") -> Status:
 
 
 def make(name: str, detail: str = "", ipopt: str = "") -> Status:
-    """A status decided by rodopt itself (e.g. a post-check that failed)."""
+    """A status decided by rodopt itself (e.g. a post-check that failed); advice keys that
+    are not statuses (``infeasible_point``) map to the status ``inaccurate``."""
     if name not in _ADVICE:
         raise ValueError(f"unknown status {name!r}")
-    return Status(name, _ADVICE[name] + (f" ({detail})" if detail else ""), ipopt)
+    status = name if name in STATUSES else "inaccurate"
+    return Status(status, _ADVICE[name] + (f" ({detail})" if detail else ""), ipopt)
