@@ -233,11 +233,20 @@ def render(data: dict) -> str:
     L += ["", "## PyElastica (damped dynamics to equilibrium)", ""]
     if isinstance(pe, list) and pe:
         L += ["Measured by `python benchmarks/peer_pyelastica.py --out results/peer-pyelastica.json` "
-              "(read here from that file).", "",
-              "| n_elem | dt | final time | seconds | tip error |", "|---|---|---|---|---|"]
+              "(run by `rodopt study` when PyElastica is installed; read here from that file). "
+              "Against it, the cheapest rodopt run of the table above with a tip error at most "
+              "PyElastica's (warm, NLP built):", "",
+              "| n_elem | dt | final time | seconds | tip error | rodopt variant, N | rodopt s | speed-up |",
+              "|---|---|---|---|---|---|---|---|"]
+        ours = [r for r in data["cantilever"] if r["label"].startswith("rodopt") and r["status"] == "converged"]
         for r in pe:
+            if r.get("warmup"):
+                continue
+            best = min((o for o in ours if o["error"] <= r["tip_error"]), key=lambda o: o["seconds"], default=None)
             L.append(f"| {r['n_elem']} | {r['dt']:.1e} | {r['final_time']:g} | {r['seconds']:.2f} | "
-                     f"{r['tip_error']:.2e} |")
+                     f"{r['tip_error']:.2e} | {best['label'] + ', ' + str(best['N']) if best else '—'} | "
+                     f"{_fmt(best and best['seconds'])} | "
+                     f"{_fmt(r['seconds'] / best['seconds'] if best else None, '.0f')}× |")
     else:
         L.append("Not measured: PyElastica is not installed (optional; see "
                  "`benchmarks/peer_pyelastica.py`).")
@@ -268,6 +277,8 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
     steps = [("cantilever", "cantilever variants and peers", lambda: cantilever_study(repeat, quick)),
              ("scaling", "scaling to N = 10⁵", lambda: scaling_study(quick=quick)),
              ("problems", "named problems", lambda: problems_study(quick=quick))]
+    if not quick:
+        _repository_benchmarks(out, progress)  # first: the report reads PyElastica's JSON
     data = {"machine": machine_info()}
     t0 = time.perf_counter()
     for i, (key, name, fn) in enumerate(steps):
@@ -297,3 +308,30 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
                 sys.stderr.write(f"{name} ...\n")
             fn(out)
     return data
+
+
+def _repository_benchmarks(out: Path, progress: bool) -> None:
+    """Run the repository's benchmark scripts that write into results/ (the hard cases;
+    PyElastica when it is installed), so that ``rodopt study`` regenerates everything.
+    Skipped, with a note, outside a source checkout."""
+    import subprocess
+    bench = Path(__file__).resolve().parent.parent / "benchmarks"
+    if not bench.is_dir():
+        if progress:
+            sys.stderr.write("benchmarks/ not found (not a source checkout): hard cases skipped\n")
+        return
+    if out.resolve() == (bench.parent / "results").resolve():
+        if progress:
+            sys.stderr.write("hard cases ...\n")
+        subprocess.run([sys.executable, str(bench / "hard_cases.py")], check=True)
+    try:
+        import elastica  # noqa: F401  (PyElastica, optional)
+    except ImportError:
+        if progress:
+            sys.stderr.write("PyElastica not installed: its peer run is skipped (results keep "
+                             "the last results/peer-pyelastica.json, if any)\n")
+        return
+    if progress:
+        sys.stderr.write("PyElastica peer (a few minutes) ...\n")
+    subprocess.run([sys.executable, str(bench / "peer_pyelastica.py"), "--out",
+                    str(out / "peer-pyelastica.json")], check=True)
