@@ -84,6 +84,9 @@ def cmd_list(args) -> int:
     if args.json:
         print(json.dumps([{"name": n, "description": d} for n, d in rows], indent=2))
     else:
+        if not rows:
+            print("no problems found (looked in: problems/, rodopt/_problems, $RODOPT_PROBLEMS)")
+            return 2
         w = max(len(n) for n, _ in rows)
         for n, d in rows:
             print(f"{n:<{w}}  {d}")
@@ -101,7 +104,7 @@ def cmd_solve(args) -> int:
     print(f"{prob.name}: {prob.description}")
     if prob.parameters:
         print("  parameters " + ", ".join(f"{k}={v:g}" for k, v in prob.parameters.items()))
-    print(f"  status     {res.status}: {res.message}")
+    print(f"  status     {res.status} — {res.message}")
     print(f"  energy     {res.energy:.12g}  (bending {res.bending_energy:.6g}, twist {res.twist_energy:.6g})")
     print(f"  tip        ({res.tip[0]:.10f}, {res.tip[1]:.10f}, {res.tip[2]:.10f})")
     for name, r in res.reactions.items():

@@ -61,12 +61,9 @@ def problem_dirs() -> list[Path]:
     dirs = []
     if os.environ.get("RODOPT_PROBLEMS"):
         dirs.append(Path(os.environ["RODOPT_PROBLEMS"]))
-    dirs.append(Path(__file__).resolve().parent.parent / "problems")
-    try:
-        from importlib.resources import files
-        dirs.append(Path(str(files("rodopt_problems"))))
-    except (ImportError, ModuleNotFoundError, TypeError):
-        pass
+    here = Path(__file__).resolve().parent
+    dirs.append(here.parent / "problems")  # a source checkout
+    dirs.append(here / "_problems")        # installed (pyproject maps problems/ there)
     return [d for d in dirs if d.is_dir()]
 
 
