@@ -135,7 +135,8 @@ def scaled_parameters(scene: Scene) -> dict[str, np.ndarray]:
         if isinstance(s, Clamp):
             t, n = np.asarray(s.tangent), np.asarray(s.normal)
             a = 2.0 * math.pi * s.turns
-            n = math.cos(a) * n + math.sin(a) * np.cross(t, n)
+            if a != 0.0:
+                n = math.cos(a) * n + math.sin(a) * np.cross(t, n)
             p[f"tan_{tag}"], p[f"nor_{tag}"] = t, n
             p[f"angle_{tag}"] = np.array([math.atan2(t[1], t[0])])
         else:

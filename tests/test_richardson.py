@@ -37,3 +37,5 @@ def test_richardson_validation():
         R.solve(SCENE, 10, richardson=4)
     with pytest.raises(ValueError, match=r"richardson needs length_mode='equal'"):
         R.solve(SCENE, 10, richardson=2, length_mode="total")
+    with pytest.raises(ValueError, match=r"richardson is not available for a Ring"):
+        R.solve(R.Ring(R.Rod()), 10, richardson=2)
