@@ -236,26 +236,23 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
 
 
 def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
-    """Solve the levels ``sts`` of one scene in a single IPOPT call; one Result each."""
+    """Solve the levels ``sts`` of one (non-ring) scene in a single IPOPT call; one Result
+    each."""
     for st in sts:
         _check_edge_clamp_reach(scene, st)
-    ring = isinstance(scene, Ring)
-    # the parameters depend on N only for a ring (its gauge polygon)
-    shared = None if ring else flatten_parameters(scaled_parameters(scene))
-    ps = [flatten_parameters(ring_parameters(scene, st.N)) if ring else shared for st in sts]
-    _check_scene_numbers(scene, sts[0], ps[0])
+    p = flatten_parameters(scaled_parameters(scene))  # one parameter vector for all levels
+    _check_scene_numbers(scene, sts[0], p)
     t0 = time.perf_counter()
     stack, reused = _build(lambda: get_stacked(sts, ipopt))
     build = 0.0 if reused else time.perf_counter() - t0
     x0 = []
     for st, lv in zip(sts, stack.levels):
-        guess = ring_state(scene, st.N, None) if ring else initial_state(
-            scene, st.N, None if hasattr(initial, "_raw") else initial,
-            equal=True, directors=st.model == "framed")
+        guess = initial_state(scene, st.N, None if hasattr(initial, "_raw") else initial,
+                              equal=True, directors=st.model == "framed")
         x0.append(lv.pack(guess))
     t1 = time.perf_counter()
     try:
-        sol = stack.solver(x0=np.concatenate(x0), p=ps[0], lbx=stack.lbx, ubx=stack.ubx,
+        sol = stack.solver(x0=np.concatenate(x0), p=p, lbx=stack.lbx, ubx=stack.ubx,
                            lbg=stack.lbg, ubg=stack.ubg)
         ipstats = stack.solver.stats()
         status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
@@ -265,7 +262,7 @@ def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
         sol = None
     solve_s = time.perf_counter() - t1
     out = []
-    for k, (st, lv, xs, gs, p) in enumerate(zip(sts, stack.levels, stack.x_slices, stack.g_slices, ps)):
+    for k, (st, lv, xs, gs) in enumerate(zip(sts, stack.levels, stack.x_slices, stack.g_slices)):
         x = np.full(lv.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)[xs]
         lam = np.zeros(lv.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)[gs]
         # the whole cost is booked on the first level (one IPOPT call for all)
