@@ -157,15 +157,7 @@ def cmd_plot(args) -> int:
     res = prob.solve(args.N, **_solve_options(args))
     # the Problem itself: its name goes in the title, its reference (if any) is drawn
     _write(lambda r, path: plot_result(r, prob, path, frames_every=args.frames_every), out, res)
-    if args.json:
-        cmp = prob.compare(res) if prob.reference is not None and res.success else None
-        print(json.dumps({"problem": prob.name, "plot": out, **result_record(res, cmp)}, indent=2))
-    else:
-        print(f"{prob.name}: {res.status}, energy {res.energy:.12g}, N = {res.N}")
-        if not res.success:
-            print(f"  {res.message}")
-        print(f"wrote {out}")
-    return 0 if res.success else 1
+    return _report_written(args, prob, res, {"plot": out}, f"wrote {out}", "")
 
 
 def cmd_export(args) -> int:
@@ -175,15 +167,21 @@ def cmd_export(args) -> int:
     prob = load_problem(args.name, **_parse_sets(args.set))
     res = prob.solve(args.N, **_solve_options(args))
     _write(export.write, args.out, res)
+    return _report_written(args, prob, res, {"export": args.out, "format": fmt},
+                           f"wrote {args.out} ({res.N + 1} nodes)",
+                           "\n  (the file holds the unconverged point)")
+
+
+def _report_written(args, prob, res, fields: dict, wrote: str, unconverged_note: str) -> int:
+    """Output of the commands that solve and then write a file (plot, export)."""
     if args.json:
         cmp = prob.compare(res) if prob.reference is not None and res.success else None
-        print(json.dumps({"problem": prob.name, "export": args.out, "format": fmt,
-                          **result_record(res, cmp)}, indent=2))
+        print(json.dumps({"problem": prob.name, **fields, **result_record(res, cmp)}, indent=2))
     else:
         print(f"{prob.name}: {res.status}, energy {res.energy:.12g}, N = {res.N}")
         if not res.success:
-            print(f"  {res.message}\n  (the file holds the unconverged point)")
-        print(f"wrote {args.out} ({res.N + 1} nodes)")
+            print(f"  {res.message}{unconverged_note}")
+        print(wrote)
     return 0 if res.success else 1
 
 
