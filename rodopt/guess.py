@@ -93,8 +93,7 @@ def _hanging_curve(t0: np.ndarray, F: np.ndarray, s: np.ndarray) -> Optional[np.
     w /= np.linalg.norm(w)
     gamma = math.acos(c)
     ell = min(1.0, 2.0 / math.sqrt(alpha))
-    ang = gamma * np.minimum(s, ell) / ell
-    # integrate the tangent cos(ang) t0 + sin(ang) w exactly along s
+    # the tangent angle grows as k·s up to s = ℓ: integrate cos(ks) t0 + sin(ks) w exactly
     k = gamma / ell
     inside = np.minimum(s, ell)
     X = np.outer(np.sin(k * inside) / k, t0) + np.outer((1.0 - np.cos(k * inside)) / k, w)

@@ -84,7 +84,7 @@ def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
         for N in (Ns[:4] if quick else Ns):
             clear_cache()
             t = time.perf_counter()
-            first = solve(scene, N, **opts)
+            solve(scene, N, **opts)
             cold = time.perf_counter() - t
             warm, res = _median(lambda: solve(scene, N, **opts), repeat)
             rows.append({"label": label, "N": N, "seconds": warm, "cold_seconds": cold,
@@ -325,7 +325,8 @@ def _repository_benchmarks(out: Path, progress: bool) -> None:
             sys.stderr.write("hard cases ...\n")
         subprocess.run([sys.executable, str(bench / "hard_cases.py")], check=True)
     try:
-        import elastica  # noqa: F401  (PyElastica, optional)
+        import importlib
+        importlib.import_module("elastica")  # PyElastica, optional
     except ImportError:
         if progress:
             sys.stderr.write("PyElastica not installed: its peer run is skipped (results keep "

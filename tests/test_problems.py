@@ -7,7 +7,6 @@ the energy and shape errors must be 2 ± 0.15 (a problem file may state another 
 with a justification); quantities at round-off level (e.g. the tip of a
 position-controlled end) have no order and are only capped.
 """
-import math
 
 import numpy as np
 import pytest

@@ -6,7 +6,6 @@ and IPOPT's return strings through ``rodopt.status.from_ipopt`` (issue 5).
 partial branch, tested below), and IPOPT's ``User_Requested_Stop`` needs an intermediate
 callback, which ``solve`` does not expose.  It is tested through the mapping only.
 """
-import math
 
 import numpy as np
 import pytest
