@@ -44,8 +44,25 @@ def _default_curve(scene: Scene, N: int) -> np.ndarray:
     s = np.linspace(0.0, 1.0, N + 1)
     fixed_a = not isinstance(a, Free)
     fixed_b = not isinstance(b, Free)
+    target = None
     if fixed_a and fixed_b and a.slide is None and b.slide is None:
-        pa, pb = np.asarray(a.position) / L, np.asarray(b.position) / L
+        target = np.asarray(b.position) / L
+    elif fixed_a and fixed_b and a.slide is None:
+        # the end slides: aim at the point of its line nearest to the straight rod's tip;
+        # if the straight tip is on the line already (Greenhill, load-controlled struts)
+        # the straight rod is the right start
+        t = np.asarray(a.tangent) if isinstance(a, Clamp) else _line_direction(scene)
+        tip = np.asarray(a.position) / L + t
+        q, d = np.asarray(b.position) / L, np.asarray(b.slide)
+        near = q + np.dot(tip - q, d) * d
+        p0 = np.asarray(a.position) / L
+        if np.linalg.norm(near - tip) > 1e-9:  # the straight rod misses the line
+            if np.linalg.norm(near - p0) >= 1.0 - 1e-9:  # out of reach: nearest to the start
+                near = q + np.dot(p0 - q, d) * d
+            if np.linalg.norm(near - p0) < 1.0 - 1e-9:
+                target = near
+    if target is not None:
+        pa, pb = np.asarray(a.position) / L, target
         chord = pb - pa
         d = float(np.linalg.norm(chord))
         c = _unit(chord) if d > 1e-12 else (np.asarray(a.tangent) if isinstance(a, Clamp)

@@ -116,3 +116,21 @@ def test_max_iter_is_not_success():
     res = R.solve(cantilever(force=(0, -20.0, 0)), N=50, max_iter=1)
     assert not res.success and res.status == "max_iter"
     assert "max_iter" in res.message
+
+
+def test_sliding_end_missed_by_the_straight_start(order):
+    """Clamp at the origin, pin at x = 0.8 L sliding along y, no load: the straight start
+    misses the slide line (its Jacobian is degenerate there), so the default guess aims an
+    arc at the line.  By symmetry the shape is half of a pinned–pinned Euler strut of
+    length 2L with shortening 0.2 (references.euler_pinned): the pin reaction is that
+    strut's load, the tip deflection its mid-span deflection."""
+    import rodopt.references as ref
+    exact = ref.euler_pinned(0.2, L=2.0)
+    sc = R.Scene(ROD, R.Clamp(), R.Pin(position=(0.8, 0, 0), slide=(0, 1, 0)))
+    Ns = [50, 100, 200]
+    res = [R.solve(sc, N) for N in Ns]
+    assert all(r.success for r in res)
+    errs = [abs(r.reactions["end"].force[0] + exact.load) for r in res]
+    assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
+    assert abs(res[-1].reactions["end"].force[1]) < 1e-8  # no reaction along the slide
+    assert abs(abs(res[-1].tip[1]) - exact.midspan_deflection) < 1e-5
