@@ -250,6 +250,14 @@ def render(data: dict) -> str:
     else:
         L.append("Not measured: PyElastica is not installed (optional; see "
                  "`benchmarks/peer_pyelastica.py`).")
+    L += ["", "## 3D, twisted", "",
+          "No peer here offers a static 3D solve with clamped end frames: a user would write a "
+          "shooting method for the Kirchhoff equations (12 unknowns at the first clamp, a "
+          "rotation parametrisation, and a good guess per problem), or run PyElastica's damped "
+          "dynamics (seconds to minutes, first order). rodopt's framed model is timed on the "
+          "named `helix`, `greenhill` and `michell-ring` problems in the table of named "
+          "problems below (build, solve, iterations, energy and shape errors against the "
+          "closed forms)."]
     L += ["", "## Scaling (planar cantilever)", "",
           "| N | build s | cold total s | solve s | iterations | ms / iteration | tip error | peak RSS MB |",
           "|---|---|---|---|---|---|---|---|"]
