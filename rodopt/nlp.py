@@ -257,7 +257,8 @@ class RodNLP:
         self.lbg, self.ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
         self.n_var, self.n_con = self.x.numel(), self.g.numel()
         if ipopt is not None:  # None: a level of a StackedNLP, which owns the solver
-            opts = {"ipopt": dict(ipopt), "print_time": False}
+            # rodopt computes ∂L/∂p itself (reactions): CasADi's lam_p/lam_x are not needed
+            opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
             if jit:
                 opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"], "verbose": False})
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
@@ -413,7 +414,7 @@ class StackedNLP:
         self.ubx = np.concatenate([lv.ubx for lv in self.levels])
         self.lbg = np.concatenate([lv.lbg for lv in self.levels])
         self.ubg = np.concatenate([lv.ubg for lv in self.levels])
-        opts = {"ipopt": dict(ipopt), "print_time": False}
+        opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
 
 
