@@ -262,7 +262,6 @@ class RodNLP:
             if jit:
                 opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"], "verbose": False})
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
-        self.parts = ca.Function("parts", [self.x, p], [E_bend, E_twist, W, x0, xN])
         lam_g = S.sym("lam_g", self.n_con)
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
         # everything a Result needs after the solve, in one call: energies, work, first
@@ -372,7 +371,7 @@ class RodNLP:
         sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
                           x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
         if x0 is None:
-            x0 = np.asarray(self.parts(x, p)[3]).reshape(-1)
+            x0 = np.asarray(self.post(x, p, np.zeros(self.n_con))[3]).reshape(-1)
         x0 = np.append(x0, 0.0) if len(x0) == 2 else np.asarray(x0, dtype=float)
         return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)
 

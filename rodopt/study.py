@@ -121,10 +121,6 @@ def _interleaved(fa: Callable[[], object], fb: Callable[[], object], repeat: int
     return statistics.median(ta), statistics.median(tb)
 
 
-def _options(label: str, N: int) -> tuple[dict, int]:
-    return VARIANTS[label][0], N
-
-
 def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
     """Time to reach each target tip error: the cheapest rodopt variant against the
     cheapest solve_bvp tolerance, then both re-timed interleaved for the ratio."""
@@ -139,7 +135,7 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
                         key=lambda r: r["cold_seconds"], default=None)
         ratio = None
         if peer and best_warm:
-            opts, N = _options(best_warm["label"], best_warm["N"])
+            opts, N = VARIANTS[best_warm["label"]][0], best_warm["N"]
             solve(scene, N, **opts)  # make sure the NLP is built
             a, b = _interleaved(lambda: solve(scene, N, **opts),
                                 lambda: _peers.cantilever_solve_bvp(2.0, peer["tol"]), repeat)
