@@ -26,7 +26,8 @@ from . import status as st_
 from .continuation import Branch, _branch
 from .model import flatten_parameters, scaled_parameters
 from .scene import Scene
-from .solve import _assemble, solve
+from .assemble import assemble
+from .solve import solve
 
 
 def _kkt_functions(nlp):
@@ -170,8 +171,8 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
                     folds.append(0.5 * (t + z[-1]))  # unrefined: midpoint of the bracket
             x, lam, t, tau = z[:n], z[n:n + m], float(z[-1]), new_tau
             scene = make_scene(t)
-            res_t = _assemble(scene, st, nlp, params(t), x, lam, st_.make("converged"),
-                              {"iter_count": it}, 0.0, 0.0, True, True)
+            res_t = assemble(scene, st, nlp, params(t), x, lam, st_.make("converged"),
+                             {"iter_count": it}, 0.0, 0.0, True, True)
             _ = res_t.stability
             pts.append((t, res_t))
             if progress:

@@ -216,6 +216,14 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
     return state_from_curve(scene, X, d2, equal, directors)
 
 
+def default_states(scene: Scene, Ns: list, directors: bool) -> list:
+    """Default equal-edge starts at the resolutions ``Ns`` (each a divisor of the last):
+    the default curve is a function of arc length, so it is computed once, at the
+    finest resolution, and subsampled (Richardson levels)."""
+    X = _default_curve(scene, Ns[-1])
+    return [state_from_curve(scene, X[:: Ns[-1] // N], None, True, directors) for N in Ns]
+
+
 def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Resample the polyline ``P`` at arc lengths ``s`` (scaled to its own length)."""
     if P.shape[1] == 2:

@@ -79,6 +79,12 @@ def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) ->
                    lambda: RodNLP(st, ipopt, graph=graph, jit=jit))
 
 
+def split_post(v: np.ndarray, sizes: list) -> tuple:
+    """Split a flat ``post`` vector into ``(E_bend, E_twist, W, x0, g, dL/dp)``."""
+    o = np.cumsum([0] + sizes)
+    return (float(v[0]), float(v[1]), float(v[2]), v[o[3]:o[4]], v[o[4]:o[5]], v[o[5]:o[6]])
+
+
 def clear_cache() -> None:
     """Forget all built NLPs."""
     _CACHE.clear()
@@ -266,8 +272,11 @@ class RodNLP:
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
         # everything a Result needs after the solve, in one call: energies, work, first
         # node, constraint values, and ∂L/∂p (the reactions)
+        outs = [E_bend, E_twist, W, x0, self.g, ca.gradient(lagr, p)]
+        # one flat output: a single DM → numpy conversion per call (see post_values)
+        self.post_sizes = [int(o.numel()) if hasattr(o, "numel") else 1 for o in outs]
         self.post = ca.Function("post", [self.x, p, lam_g],
-                                [E_bend, E_twist, W, x0, self.g, ca.gradient(lagr, p)])
+                                [ca.vertcat(*[ca.vec(ca.MX(o) if S is ca.MX else ca.SX(o)) for o in outs])])
         self._lam_g_sym, self._lagr = lam_g, lagr
 
     @staticmethod
@@ -371,9 +380,14 @@ class RodNLP:
         sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
                           x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
         if x0 is None:
-            x0 = np.asarray(self.post(x, p, np.zeros(self.n_con))[3]).reshape(-1)
+            x0 = self.post_values(x, p, np.zeros(self.n_con))[3]
         x0 = np.append(x0, 0.0) if len(x0) == 2 else np.asarray(x0, dtype=float)
         return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> tuple:
+        """Everything a Result needs, by one CasADi call: ``(E_bend, E_twist, W, x0, g,
+        dL/dp)`` — three floats (units B/L) and three 1-D arrays."""
+        return split_post(np.asarray(self.post(x, p, lam_g)).reshape(-1), self.post_sizes)
 
     def lagrangian_hessian(self) -> ca.Function:
         """``(x, p, lam_g) -> (∇²ₓL, ∇ₓg)`` as sparse matrices (built on first use)."""
@@ -389,32 +403,57 @@ class StackedNLP:
     """Several resolutions of one scene in a single NLP (block-diagonal Hessian): the
     Richardson levels N, 2N, 4N are solved by one IPOPT call, paying its fixed cost once.
 
+    The levels' graphs are inlined into one graph over the stacked variables (a call node
+    per level would cost 3× in ``nlpsol`` construction and 20 % per solve).
+
     Parameters
     ----------
     structures : list of Structure
     ipopt : dict
+
+    Attributes
+    ----------
+    levels : list of RodNLP
+        One graph per resolution (no solver of their own).
+    post : casadi.Function
+        ``(x, p, lam_g)`` → the flat ``RodNLP.post`` outputs of every level, in order:
+        one call for all levels (split by ``post_values``).
     """
 
     def __init__(self, structures: list, ipopt: dict) -> None:
         self.levels = [RodNLP(st, None) for st in structures]
         n = [lv.n_var for lv in self.levels]
         m = [lv.n_con for lv in self.levels]
+        self.n_var, self.n_con = int(sum(n)), int(sum(m))
         self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
         self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
-        x = ca.MX.sym("x", int(sum(n)))
+        x = ca.MX.sym("x", self.n_var)
         p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
-        f, g = 0, []
-        for lv, sl in zip(self.levels, self.x_slices):
+        lam = ca.MX.sym("lam_g", self.n_con)
+        f, g, outs = 0, [], []
+        for lv, xs, gs in zip(self.levels, self.x_slices, self.g_slices):
             fg = ca.Function("level", [lv.x, lv.p], [lv.f, lv.g])
-            fk, gk = fg(x[sl], p)
+            fk, gk = fg.call([x[xs], p], True, False)  # inlined
             f += fk
             g.append(gk)
+            outs.append(lv.post.call([x[xs], p, lam[gs]], True, False)[0])
         self.lbx = np.concatenate([lv.lbx for lv in self.levels])
         self.ubx = np.concatenate([lv.ubx for lv in self.levels])
         self.lbg = np.concatenate([lv.lbg for lv in self.levels])
         self.ubg = np.concatenate([lv.ubg for lv in self.levels])
         opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
+        self.post = ca.Function("post_stack", [x, p, lam], [ca.vertcat(*outs)])
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
+        """``RodNLP.post_values`` of every level, by one CasADi call."""
+        v = np.asarray(self.post(x, p, lam_g)).reshape(-1)
+        out, k = [], 0
+        for lv in self.levels:
+            n = sum(lv.post_sizes)
+            out.append(split_post(v[k:k + n], lv.post_sizes))
+            k += n
+        return out
 
 
 def get_stacked(structures: list, ipopt: dict) -> tuple["StackedNLP", bool]:

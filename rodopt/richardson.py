@@ -4,70 +4,125 @@ half cells (e.g. a free end, where the spline is straight over the last half edg
 while κ vanishes only linearly) — so two levels leave O(h³) and three levels O(h⁴)
 (measured on the α = 2 cantilever: orders 3.0 and 4.0).
 
-Node i of the N mesh is node 2i of the 2N mesh (and 4i of the 4N mesh), so node
-positions are extrapolated at the common nodes; energies and reactions are scalars.
+All levels are solved in one IPOPT call (``rodopt.nlp.StackedNLP``) and post-processed
+by one fused CasADi call.  Node i of the N mesh is node 2i of the 2N mesh (and 4i of the
+4N mesh), so node positions are extrapolated at the common nodes; energies are scalars,
+and the reactions are extrapolated through ``∂L/∂p``, on which they depend linearly.
 Frames are recomputed: tangents from the extrapolated nodes, directors from the base
 level projected onto them.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+import math
+import time
 
 import numpy as np
 
-from .result import Reaction, Result
+from . import status as st_
+from .assemble import assemble, checked_status, frames_of, make_stats, planar_frames, reactions_of, \
+    violation
+from .guess import default_states, initial_state
+from .model import flatten_parameters, scaled_parameters
+from .nlp import get_stacked
+from .result import Result
 
 
 def _combine(values: list):
     """Romberg table for an error ``a₂h² + a₃h³ + …``: two levels cancel h², three
-    levels h² and h³.  Returns (estimate, size of the last correction)."""
+    levels h² and h³.  Returns (estimate, last correction) — the correction is signed."""
     if len(values) == 2:
         a, b = values
-        r = b + (b - a) / 3.0
-        return r, np.abs(r - b)
+        return b + (b - a) / 3.0, (b - a) / 3.0
     a, b, c = values
     r1 = b + (b - a) / 3.0
     r2 = c + (c - b) / 3.0
-    r = r2 + (r2 - r1) / 7.0
-    return r, np.abs(r - r2)
+    return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
 
 
-def extrapolate(results: list[Result]) -> Result:
-    """Combine equilibria at N, 2N (, 4N) into one extrapolated ``Result``."""
-    base = results[0]
-    N = base.N
-    for k, r in enumerate(results):
-        if r.N != N * 2**k:
-            raise ValueError(f"richardson levels must be N, 2N, 4N; got {[x.N for x in results]}")
-    if not all(r.success for r in results):
-        bad = next(r for r in results if not r.success)
-        return replace(bad, message=f"richardson level N={bad.N} failed: {bad.message}")
-    pos = [r.positions[:: 2**k] for k, r in enumerate(results)]
-    X, Xerr = _combine(pos)
-    E, Eerr = _combine([r.energy for r in results])
-    Eb, _ = _combine([r.bending_energy for r in results])
-    Et, _ = _combine([r.twist_energy for r in results])
-    reactions, rerr = {}, {}
-    for name in base.reactions:
-        F, dF = _combine([r.reactions[name].force for r in results])
-        M, dM = _combine([r.reactions[name].moment for r in results])
-        reactions[name] = Reaction(force=F, moment=M)
-        rerr[name] = float(max(np.max(dF), np.max(dM)))
-    t = np.diff(X, axis=0)
+def solve_levels(scene, sts: list, initial, ipopt: dict) -> Result:
+    """Solve the levels ``sts`` (N, 2N[, 4N]) of a (non-ring) scene in one IPOPT call from
+    ``initial`` (see ``rodopt.guess.initial_state``; a Result is not used) and return the
+    extrapolated ``Result``; the error estimates (size of the last Romberg
+    correction) are in ``res.stats.extra["richardson"]``."""
+    from .solve import _build, _check_edge_clamp_reach, _check_scene_numbers
+    for st in sts:
+        _check_edge_clamp_reach(scene, st)
+    p = flatten_parameters(scaled_parameters(scene))  # one parameter vector for all levels
+    _check_scene_numbers(scene, sts[0], p)
+    t0 = time.perf_counter()
+    stack, reused = _build(lambda: get_stacked(sts, ipopt))
+    build = 0.0 if reused else time.perf_counter() - t0
+    framed = sts[0].model == "framed"
+    if initial is None or hasattr(initial, "_raw"):  # a Result of one level cannot seed all
+        guesses = default_states(scene, [st.N for st in sts], directors=framed)
+    else:
+        guesses = [initial_state(scene, st.N, initial, equal=True, directors=framed) for st in sts]
+    x0 = np.concatenate([lv.pack(es) for es, lv in zip(guesses, stack.levels)])
+    t1 = time.perf_counter()
+    try:
+        sol = stack.solver(x0=x0, p=p, lbx=stack.lbx, ubx=stack.ubx, lbg=stack.lbg, ubg=stack.ubg)
+        ipstats = stack.solver.stats()
+        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
+        x, lam = np.asarray(sol["x"]).reshape(-1), np.asarray(sol["lam_g"]).reshape(-1)
+    except RuntimeError as exc:
+        ipstats = stack.solver.stats()
+        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        x, lam = np.full(stack.n_var, np.nan), np.zeros(stack.n_con)
+    solve_s = time.perf_counter() - t1
+    levels = [r.N for r in sts]
+    finite = bool(np.all(np.isfinite(x)))
+    post, viol = None, math.inf
+    if finite:
+        post = stack.post_values(x, p, lam)
+        g = np.concatenate([v[4] for v in post])
+        viol = violation(stack, x, g)
+        finite = bool(np.all(np.isfinite(g)) and np.all(np.isfinite([v[:3] for v in post])))
+    status = checked_status(status, finite, viol)
+    base, xs0, gs0 = stack.levels[0], stack.x_slices[0], stack.g_slices[0]
+    if not status.success:
+        res = assemble(scene, sts[0], base, p, x[xs0], lam[gs0], status, ipstats, build, solve_s,
+                       reused, False, post=None if post is None else post[0])
+        res.message = f"richardson levels N = {levels}: {status.message}"
+        return res
+    L, B = scene.rod.length, scene.rod.bending
+    X, E, Eb, Et, dLdp, states = [], [], [], [], [], []
+    for k, (lv, xs, (E_b, E_t, W, x0k, _, d)) in enumerate(zip(stack.levels, stack.x_slices, post)):
+        es = lv.unpack(x[xs], p, x0k)
+        states.append(es)
+        X.append(es.positions[:: 2**k] * L)
+        Eb.append(E_b * B / L)
+        Et.append(E_t * B / L)
+        E.append((E_b + E_t - W) * B / L)
+        dLdp.append(d)
+    Xr, dX = _combine(X)
+    Er, dE = _combine(E)
+    Ebr, _ = _combine(Eb)
+    Etr, _ = _combine(Et)
+    Dr, dD = _combine(dLdp)
+    reactions = reactions_of(scene, p, Dr, B, L)
+    corr = reactions_of(scene, p, dD, B, L)
+    rerr = {name: float(max(np.max(np.abs(c.force)), np.max(np.abs(c.moment)))) for name, c in corr.items()}
+    t = np.diff(Xr, axis=0)
     t /= np.linalg.norm(t, axis=1)[:, None]
-    d2 = base.frames[:, :, 1] - np.sum(base.frames[:, :, 1] * t, axis=1)[:, None] * t
-    d2 /= np.linalg.norm(d2, axis=1)[:, None]
-    frames = np.stack([t, d2, np.cross(t, d2)], axis=2)
-    stats = replace(base.stats,
-                    iterations=max(r.stats.iterations for r in results),
-                    build_seconds=sum(r.stats.build_seconds for r in results),
-                    solve_seconds=sum(r.stats.solve_seconds for r in results),
-                    extra={**base.stats.extra, "richardson": {
-                        "levels": [r.N for r in results],
-                        "energy_error_estimate": float(Eerr),
-                        "position_error_estimate": float(np.max(np.linalg.norm(Xerr, axis=-1))),
-                        "reaction_error_estimate": rerr}})
-    return replace(base, positions=X, frames=frames, energy=float(E), bending_energy=float(Eb),
-                   twist_energy=float(Et), reactions=reactions, stats=stats,
-                   message=base.message + f" (Richardson over N = {[r.N for r in results]})",
-                   _raw={**base._raw, "richardson": results})
+    if sts[0].model == "planar":
+        frames = planar_frames(t, scene)
+    else:
+        F0 = frames_of(scene, sts[0], states[0], X[0])
+        d2 = F0[:, :, 1] - np.sum(F0[:, :, 1] * t, axis=1)[:, None] * t
+        d2 /= np.linalg.norm(d2, axis=1)[:, None]
+        frames = np.stack([t, d2, np.cross(t, d2)], axis=2)
+    extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE)),
+                            "position_error_estimate": float(np.max(np.linalg.norm(dX, axis=-1))),
+                            "reaction_error_estimate": rerr}}
+    stats = make_stats(sts[0], stack, status, ipstats, build, solve_s, reused, False, viol, extra)
+    theta = states[0].theta
+    if theta is not None:  # the base level's continuous angles, moved to the new tangents
+        d = np.arctan2(t[:, 1], t[:, 0]) - theta
+        theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
+    return Result(success=True, status=status.name,
+                  message=status.message + f" (Richardson over N = {levels})",
+                  positions=Xr, frames=frames, energy=float(Er), bending_energy=float(Ebr),
+                  twist_energy=float(Etr), reactions=reactions, stats=stats, scene=scene,
+                  N=sts[0].N, tangent_angles=theta,
+                  _raw={"structure": sts[0], "x": x[xs0], "lam_g": lam[gs0], "p": p, "nlp": base,
+                        "levels": states})

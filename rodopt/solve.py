@@ -4,23 +4,21 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
 
 from . import status as st_
 from ._validate import choice, finite_scalar
+from .assemble import assemble
 from .energy import VARIANTS
-from .geometry import bishop_frames
 from .guess import initial_state, retwist, ring_state
-from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, param_slices, \
-    ring_parameters, scaled_parameters
-from .nlp import get_nlp, get_stacked
-from .result import Reaction, Result, Stats
+from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, ring_parameters, \
+    scaled_parameters
+from .nlp import get_nlp
+from .result import Result
 from .scene import Clamp, Free, Pin, Ring, Scene
-
-#: constraint violation (units of L) above which a point is never reported as a success
-FEASIBILITY_TOL = 1e-7
 
 
 def _kind(s) -> str:
@@ -188,12 +186,11 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         if isinstance(scene, Ring):
             raise ValueError("richardson is not available for a Ring: its gauge (first edge of the "
                              "regular N-gon) differs between N and 2N")
-        from .richardson import extrapolate
-        sts = [structure_of(scene, N * 2**k, length_mode=length_mode, variant=variant, clamp=clamp,
-                            model=model, mesh_bound=mesh_bound, penalty=penalty)
-               for k in range(richardson)]
-        return extrapolate(_solve_stacked(scene, sts, initial,
-                                          _ipopt_options(tol, max_iter, verbose, ipopt)))
+        from .richardson import solve_levels
+        st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
+                          model=model, mesh_bound=mesh_bound, penalty=penalty)
+        sts = [replace(st, N=st.N * 2**k) for k in range(richardson)]
+        return solve_levels(scene, sts, initial, _ipopt_options(tol, max_iter, verbose, ipopt))
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
@@ -231,43 +228,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     solve_s = time.perf_counter() - t1
     x = np.full(nlp.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)
     lam_g = np.zeros(nlp.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)
-    return _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
-
-
-def _solve_stacked(scene, sts: list, initial, ipopt: dict) -> list:
-    """Solve the levels ``sts`` of one (non-ring) scene in a single IPOPT call; one Result
-    each."""
-    for st in sts:
-        _check_edge_clamp_reach(scene, st)
-    p = flatten_parameters(scaled_parameters(scene))  # one parameter vector for all levels
-    _check_scene_numbers(scene, sts[0], p)
-    t0 = time.perf_counter()
-    stack, reused = _build(lambda: get_stacked(sts, ipopt))
-    build = 0.0 if reused else time.perf_counter() - t0
-    x0 = []
-    for st, lv in zip(sts, stack.levels):
-        guess = initial_state(scene, st.N, None if hasattr(initial, "_raw") else initial,
-                              equal=True, directors=st.model == "framed")
-        x0.append(lv.pack(guess))
-    t1 = time.perf_counter()
-    try:
-        sol = stack.solver(x0=np.concatenate(x0), p=p, lbx=stack.lbx, ubx=stack.ubx,
-                           lbg=stack.lbg, ubg=stack.ubg)
-        ipstats = stack.solver.stats()
-        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
-    except RuntimeError as exc:
-        ipstats = stack.solver.stats()
-        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
-        sol = None
-    solve_s = time.perf_counter() - t1
-    out = []
-    for k, (st, lv, xs, gs) in enumerate(zip(sts, stack.levels, stack.x_slices, stack.g_slices)):
-        x = np.full(lv.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)[xs]
-        lam = np.zeros(lv.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)[gs]
-        # the whole cost is booked on the first level (one IPOPT call for all)
-        out.append(_assemble(scene, st, lv, p, x, lam, status, ipstats,
-                             build if k == 0 else 0.0, solve_s if k == 0 else 0.0, reused, False))
-    return out
+    return assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
 
 
 def _build(make):
@@ -296,111 +257,3 @@ def _check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
     if np.linalg.norm(pb - pa) > span * (1 - 1e-12):
         raise ValueError(f"infeasible scene at N={st.N}: with the paper's edge clamp the free "
                          f"edges must span {np.linalg.norm(pb - pa):.6g} but have length {span:.6g}")
-
-
-def _assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm) -> Result:
-    L, B = scene.rod.length, scene.rod.bending
-    finite = bool(np.all(np.isfinite(x)))
-    viol = math.inf
-    if finite:
-        E_b, E_t, W, x0, g, dLdp = nlp.post(x, p, lam_g)
-        E_b, E_t, W = float(E_b), float(E_t), float(W)
-        g = np.asarray(g).reshape(-1)
-        viol = float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), initial=0.0))
-        viol = max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
-        finite = bool(np.isfinite(E_b + E_t + W) and np.all(np.isfinite(g)))
-    if status.success and not finite:
-        status = st_.make("invalid_number", "the solution contains NaN", status.ipopt)
-    elif status.success and viol > FEASIBILITY_TOL:
-        status = st_.make("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
-                          status.ipopt)
-    N = st.N
-    if finite:
-        es = nlp.unpack(x, p, np.asarray(x0).reshape(-1))
-        X = es.positions * L
-        frames = _frames(scene, st, es, X)
-        dLdp = np.asarray(dLdp).reshape(-1)
-        reactions = {} if st.start == "ring" else _reactions(scene, p, dLdp, B, L)
-        theta = None if es.theta is None else es.theta.copy()
-    else:
-        E_b = E_t = W = math.nan
-        X = np.full((N + 1, 3), np.nan)
-        frames = np.full((N, 3, 3), np.nan)
-        reactions, theta = {}, None
-    # IPOPT leaves iter_count uninitialised when it stops before its first evaluation
-    # (e.g. Invalid_Option)
-    its = int(ipstats.get("iter_count", 0)) if ipstats.get("n_call_nlp_f", 1) else 0
-    stats = Stats(iterations=its, build_seconds=build,
-                  solve_seconds=solve_s, variables=nlp.n_var, constraints=nlp.n_con,
-                  model=st.model, length_mode=st.length_mode, variant=st.variant,
-                  clamp="/".join(f for f in (st.start_form, st.end_form) if f) or "none",
-                  reused=reused, warm_start=warm, constraint_violation=viol,
-                  ipopt_status=status.ipopt)
-    scale = B / L
-    return Result(success=status.success, status=status.name, message=status.message,
-                  positions=X, frames=frames, energy=scale * (E_b + E_t - W),
-                  bending_energy=scale * E_b, twist_energy=scale * E_t, reactions=reactions,
-                  stats=stats, scene=scene, N=N, tangent_angles=theta,
-                  _raw={"structure": st, "x": x, "lam_g": lam_g, "p": p, "nlp": nlp})
-
-
-def _g_eval(nlp, x, p) -> np.ndarray:
-    """Constraint values at ``x``."""
-    return np.asarray(nlp.post(x, p, np.zeros(nlp.n_con))[4]).reshape(-1)
-
-
-def _frames(scene: Scene, st: Structure, es, X: np.ndarray) -> np.ndarray:
-    """Material frames (N, 3, 3) of the solution."""
-    t = es.dirs
-    if es.d2 is not None:
-        d2 = es.d2 - np.sum(es.d2 * t, axis=1)[:, None] * t
-        d2 /= np.linalg.norm(d2, axis=1)[:, None]
-        return np.stack([t, d2, np.cross(t, d2)], axis=2)
-    a, b = scene.start, scene.end
-    if st.model == "planar":
-        clamp = a if isinstance(a, Clamp) else b if isinstance(b, Clamp) else None
-        n = np.asarray(clamp.normal) if clamp is not None else np.array([0.0, 0.0, 1.0])
-        # a planar untwisted rod keeps d2 at the clamp's constant angle to the Bishop frame
-        # (b2 = +z, b3 = t × z)
-        z = np.array([0.0, 0.0, 1.0])
-        ang = 0.0
-        if clamp is not None:
-            ang = math.atan2(float(np.dot(n, np.cross(clamp.tangent, z))), float(n[2]))
-        # t × z = (t_y, −t_x, 0) and t × (t × z) = −z for in-plane t: no np.cross needed
-        tz = np.column_stack([t[:, 1], -t[:, 0], np.zeros(len(t))])
-        c, s_ = math.cos(ang), math.sin(ang)
-        d2 = c * np.tile(z, (len(t), 1)) + s_ * tz
-        d3 = c * tz - s_ * np.tile(z, (len(t), 1))
-        return np.stack([t, d2, d3], axis=2)
-    # spatial: Bishop frame, rotated to meet the (single) clamp's normal
-    fr = bishop_frames(X, a.normal if isinstance(a, Clamp) else None)
-    if isinstance(b, Clamp) and not isinstance(a, Clamp):
-        n = np.asarray(b.normal)
-        ang = math.atan2(float(np.dot(n, fr[-1, :, 2])), float(np.dot(n, fr[-1, :, 1])))
-        c, s = math.cos(ang), math.sin(ang)
-        d2 = c * fr[:, :, 1] + s * fr[:, :, 2]
-        fr = np.stack([fr[:, :, 0], d2, np.cross(fr[:, :, 0], d2)], axis=2)
-    return fr
-
-
-def _reactions(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float) -> dict:
-    """Force and moment of each support from ``∂L/∂p`` (see ``rodopt.nlp``)."""
-    ps = param_slices()
-    out = {}
-    for tag, name, sup in (("s", "start", scene.start), ("e", "end", scene.end)):
-        if isinstance(sup, Free):
-            continue
-        force = dLdp[ps[f"pos_{tag}"]] * (B / L**2)
-        moment = np.zeros(3)
-        if isinstance(sup, Clamp):
-            t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
-            m = _cross3(t, dLdp[ps[f"tan_{tag}"]]) + _cross3(n, dLdp[ps[f"nor_{tag}"]])
-            m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
-            moment = m * (B / L)
-        out[name] = Reaction(force=force, moment=moment)
-    return out
-
-
-def _cross3(a, b) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~50 µs of overhead per call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])

@@ -131,11 +131,11 @@ def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
 def _active_rows(nlp, x: np.ndarray, p: np.ndarray, J: sp.csr_matrix) -> sp.csr_matrix:
     """Rows of the active constraints other than the unit-vector ones: equalities,
     active inequalities and active bounds."""
-    from .solve import _g_eval
+    from .assemble import g_eval
     eq = np.isclose(nlp.lbg, nlp.ubg)
     active = eq.copy()
     if (~eq).any():
-        g = _g_eval(nlp, x, p)
+        g = g_eval(nlp, x, p)
         active |= (np.abs(g - nlp.lbg) < 1e-8) | (np.abs(g - nlp.ubg) < 1e-8)
     active[nlp.unit_rows] = False
     rows = [J[np.flatnonzero(active)]]

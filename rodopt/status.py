@@ -13,7 +13,7 @@ _ADVICE = {
     "inaccurate": ("IPOPT stopped at its 'acceptable' level, not the requested tolerance: "
                    "raise max_iter, loosen tol, or start from a nearby solution (initial=...)"),
     "infeasible_point": ("IPOPT reported success but the returned point violates the constraints "
-                         "beyond rodopt's check (rodopt.solve.FEASIBILITY_TOL): tighten tol or "
+                         "beyond rodopt's check (rodopt.assemble.FEASIBILITY_TOL): tighten tol or "
                          "refine N; reported as status 'inaccurate'"),
     "max_iter": ("maximum iterations reached: raise max_iter, or solve by continuation from a "
                  "smaller load (rodopt.continuation) and pass the previous result as initial="),

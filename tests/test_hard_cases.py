@@ -16,7 +16,7 @@ import pytest
 
 import rodopt as R
 from rodopt import references as ref
-from rodopt.solve import FEASIBILITY_TOL
+from rodopt.assemble import FEASIBILITY_TOL
 
 ROD = R.Rod(length=1.0, bending=1.0, twisting=1.0)
 # α = PL²/B = 2 cantilever tip from the elliptic-integral solution (test_solve_core.py)

@@ -39,3 +39,60 @@ def test_richardson_validation():
         R.solve(SCENE, 10, richardson=2, length_mode="total")
     with pytest.raises(ValueError, match=r"richardson is not available for a Ring"):
         R.solve(R.Ring(R.Rod()), 10, richardson=2)
+
+
+def _romberg(vals):
+    """The Romberg table written out independently of rodopt.richardson: weights for
+    a₂h² + a₃h³ with h, h/2 (and h/4)."""
+    if len(vals) == 2:
+        return (4 * vals[1] - vals[0]) / 3
+    # r1 = (4b − a)/3, r2 = (4c − b)/3, r = (8 r2 − r1)/7 = (32c − 12b + a)/21
+    return (32 * vals[2] - 12 * vals[1] + vals[0]) / 21
+
+
+@pytest.mark.parametrize("name,levels", [("euler-pinned", 2), ("helix", 3), ("heavy-cantilever", 3)])
+def test_stacked_levels_equal_separate_solves(name, levels):
+    """One stacked IPOPT call with fused post-processing gives what separate solves at
+    N, 2N, 4N combined by hand give: nodes, energy and reactions.  Both solve to
+    tol = 1e-10, so they agree to ~1e-9 (the equilibria are the same KKT points)."""
+    scene, N = R.problem(name).scene, 16
+    res = R.solve(scene, N, richardson=levels)
+    sep = [R.solve(scene, N * 2**k) for k in range(levels)]
+    assert res.success and all(r.success for r in sep)
+    X = _romberg([r.positions[:: 2**k] for k, r in enumerate(sep)])
+    np.testing.assert_allclose(res.positions, X, rtol=0, atol=1e-8)
+    assert res.energy == pytest.approx(_romberg([r.energy for r in sep]), abs=1e-8)
+    for name_ in sep[0].reactions:
+        for q in ("force", "moment"):
+            want = _romberg([getattr(r.reactions[name_], q) for r in sep])
+            np.testing.assert_allclose(getattr(res.reactions[name_], q), want, rtol=0, atol=1e-7)
+    # frames: orthonormal, tangent along the extrapolated edges
+    F = res.frames
+    np.testing.assert_allclose(np.einsum("nij,nik->njk", F, F), np.broadcast_to(np.eye(3), F.shape),
+                               atol=1e-12)
+    t = np.diff(res.positions, axis=0)
+    np.testing.assert_allclose(F[:, :, 0], t / np.linalg.norm(t, axis=1)[:, None], atol=1e-12)
+    assert res.stats.variables == sum(r.stats.variables for r in sep)
+
+
+def test_richardson_failure_is_reported():
+    """A stacked solve that stops early is never a success, and says which levels."""
+    res = R.solve(SCENE, 10, richardson=3, max_iter=1)
+    assert not res.success and res.status == "max_iter"
+    assert "richardson levels N = [10, 20, 40]" in res.message
+    assert res.positions.shape == (11, 3)
+
+
+def test_richardson_takes_a_user_guess():
+    """A user guess (callable of arc length) seeds every level: the pinned strut buckles
+    to the left of its chord from the default arc, and to the right (the mirror image)
+    from a mirrored guess."""
+    scene = R.problem("euler-pinned").scene
+    default = R.solve(scene, 16, richardson=2)
+    s_nodes = np.linspace(0.0, scene.rod.length, 17)
+    mirror = default.positions * [1, -1, 1]
+    guess = lambda s: np.column_stack([np.interp(s, s_nodes, mirror[:, k]) for k in range(3)])
+    res = R.solve(scene, 16, richardson=2, initial=guess)
+    assert default.success and res.success
+    assert np.max(np.abs(default.positions[:, 1])) > 0.1
+    np.testing.assert_allclose(res.positions, mirror, atol=1e-8)

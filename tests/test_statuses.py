@@ -12,7 +12,7 @@ import pytest
 
 import rodopt as R
 from rodopt import status as S
-from rodopt.solve import FEASIBILITY_TOL
+from rodopt.assemble import FEASIBILITY_TOL
 
 ROD = R.Rod()
 CANT = R.Scene(ROD, R.Clamp(), R.Free(force=(0, -2, 0)))
