@@ -79,6 +79,18 @@ def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) ->
                    lambda: RodNLP(st, ipopt, graph=graph, jit=jit))
 
 
+def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One IPOPT call of ``nlp`` (a RodNLP or StackedNLP) from ``x0`` under parameters
+    ``p``: the solution and constraint multipliers.  The bounds are converted to CasADi
+    once, and the positional call skips the keyword dictionaries (~0.1 ms per solve)."""
+    if not hasattr(nlp, "_bounds_dm"):
+        nlp._bounds_dm = [ca.DM(b) for b in (nlp.lbx, nlp.ubx, nlp.lbg, nlp.ubg)]
+    lbx, ubx, lbg, ubg = nlp._bounds_dm
+    out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
+    # outputs: x, f, g, lam_x, lam_g, lam_p (ca.nlpsol_out())
+    return out[0].full().reshape(-1), out[4].full().reshape(-1)
+
+
 def split_post(v: np.ndarray, sizes: list) -> tuple:
     """Split a flat ``post`` vector into ``(E_bend, E_twist, W, x0, g, dL/dp)``."""
     o = np.cumsum([0] + sizes)

@@ -23,7 +23,7 @@ from .assemble import assemble, checked_status, frames_of, make_stats, planar_fr
     violation
 from .guess import default_states, initial_state
 from .model import flatten_parameters, scaled_parameters
-from .nlp import get_stacked
+from .nlp import get_stacked, run_solver
 from .result import Result
 
 
@@ -60,10 +60,9 @@ def solve_levels(scene, sts: list, initial, ipopt: dict) -> Result:
     x0 = np.concatenate([lv.pack(es) for es, lv in zip(guesses, stack.levels)])
     t1 = time.perf_counter()
     try:
-        sol = stack.solver(x0=x0, p=p, lbx=stack.lbx, ubx=stack.ubx, lbg=stack.lbg, ubg=stack.ubg)
+        x, lam = run_solver(stack, x0, p)
         ipstats = stack.solver.stats()
         status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
-        x, lam = np.asarray(sol["x"]).reshape(-1), np.asarray(sol["lam_g"]).reshape(-1)
     except RuntimeError as exc:
         ipstats = stack.solver.stats()
         status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))

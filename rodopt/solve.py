@@ -16,7 +16,7 @@ from .energy import VARIANTS
 from .guess import initial_state, retwist, ring_state
 from .model import LENGTH_MODES, MODELS, Structure, classify, flatten_parameters, ring_parameters, \
     scaled_parameters
-from .nlp import get_nlp
+from .nlp import get_nlp, run_solver
 from .result import Result
 from .scene import Clamp, Free, Pin, Ring, Scene
 
@@ -216,7 +216,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
                                         directors=st.model == "framed"))
     t1 = time.perf_counter()
     try:
-        sol = nlp.solver(x0=x0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        x, lam_g = run_solver(nlp, x0, p)
         ipstats = nlp.solver.stats()
         status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
     except KeyboardInterrupt:
@@ -224,10 +224,8 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     except RuntimeError as exc:  # IPOPT/CasADi error: report, never crash the session
         ipstats = nlp.solver.stats()
         status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
-        sol = None
+        x, lam_g = np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con)
     solve_s = time.perf_counter() - t1
-    x = np.full(nlp.n_var, np.nan) if sol is None else np.asarray(sol["x"]).reshape(-1)
-    lam_g = np.zeros(nlp.n_con) if sol is None else np.asarray(sol["lam_g"]).reshape(-1)
     return assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
 
 
