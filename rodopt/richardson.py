@@ -123,5 +123,4 @@ def solve_levels(scene, sts: list, initial, ipopt: dict) -> Result:
                   positions=Xr, frames=frames, energy=float(Er), bending_energy=float(Ebr),
                   twist_energy=float(Etr), reactions=reactions, stats=stats, scene=scene,
                   N=sts[0].N, tangent_angles=theta,
-                  _raw={"structure": sts[0], "x": x[xs0], "lam_g": lam[gs0], "p": p, "nlp": base,
-                        "levels": states})
+                  _raw={"structure": sts[0], "x": x[xs0], "lam_g": lam[gs0], "p": p, "nlp": base})

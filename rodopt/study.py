@@ -65,10 +65,11 @@ def _cantilever() -> Scene:
 VARIANTS = {
     # label: (solve options, N sweep)
     "rodopt equal/node": ({}, [50, 100, 200, 400, 800, 1600, 3200, 6400]),
-    "rodopt Richardson N,2N": ({"richardson": 2}, [10, 20, 40, 80, 160, 320, 640]),
-    "rodopt Richardson N,2N,4N": ({"richardson": 3}, [10, 20, 40, 80, 160, 320]),
+    # √2-spaced N where the cheapest point for a target error is decided
+    "rodopt Richardson N,2N": ({"richardson": 2}, [10, 14, 20, 28, 40, 56, 80, 160, 320, 640]),
+    "rodopt Richardson N,2N,4N": ({"richardson": 3}, [8, 10, 14, 20, 26, 32, 40, 80, 160, 320]),
     "rodopt paper edge clamp": ({"clamp": "edge"}, [50, 100, 200, 400, 800, 1600]),
-    "rodopt Bergou tan²": ({"variant": "tan"}, [50, 100, 200, 400, 800]),
+    "rodopt Bergou tan²": ({"variant": "tan"}, [50, 100, 200, 280, 400, 800]),
     "rodopt free edges (total)": ({"length_mode": "total"}, [25, 50, 100, 200]),
     "rodopt unit tangents (spatial)": ({"model": "spatial"}, [50, 100, 200, 400, 800]),
     "rodopt SX graph": ({"graph": "sx"}, [50, 200, 800, 3200]),
@@ -137,9 +138,11 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
         if peer and best_warm:
             opts, N = VARIANTS[best_warm["label"]][0], best_warm["N"]
             solve(scene, N, **opts)  # make sure the NLP is built
-            a, b = _interleaved(lambda: solve(scene, N, **opts),
+            ipopt_s = []
+            a, b = _interleaved(lambda: ipopt_s.append(solve(scene, N, **opts).stats.solve_seconds),
                                 lambda: _peers.cantilever_solve_bvp(2.0, peer["tol"]), repeat)
-            ratio = {"rodopt": a, "solve_bvp": b, "ratio": a / b}
+            # the IPOPT call alone (inside solve): the floor under any rodopt overhead
+            ratio = {"rodopt": a, "solve_bvp": b, "ratio": a / b, "ipopt": statistics.median(ipopt_s)}
         out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold,
                     "interleaved": ratio})
     return out
@@ -202,20 +205,22 @@ def render(data: dict) -> str:
          "Timings are medians of repeated whole solves in one process; *warm* = NLP already "
          "built for that structure, *cold* = first call including the build.", "",
          "## Planar cantilever α = PL²/B = 2: time to reach a tip error", "",
-         "| target tip error | solve_bvp tol | solve_bvp s | rodopt warm s | variant, N "
-         "| **ratio warm / solve_bvp** | rodopt cold s | variant, N | ratio cold / solve_bvp |",
-         "|---|---|---|---|---|---|---|---|---|"]
+         "| target tip error | solve_bvp tol | solve_bvp s | rodopt warm s | of which IPOPT s "
+         "| variant, N | **ratio warm / solve_bvp** | rodopt cold s | variant, N | ratio cold / solve_bvp |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for t in data["targets"]:
         p, w, c, iv = t["peer"], t["warm"], t["cold"], t.get("interleaved")
         ps = iv["solve_bvp"] if iv else (p["seconds"] if p else None)
         L.append(f"| {t['target']:.0e} | {p['tol']:.0e} | {_fmt(ps)} | "
-                 f"{_fmt(iv['rodopt'] if iv else None)} | "
+                 f"{_fmt(iv['rodopt'] if iv else None)} | {_fmt(iv.get('ipopt') if iv else None)} | "
                  f"{w['label'] + ', ' + str(w['N']) if w else '—'} | "
                  f"**{_fmt(iv['ratio'] if iv else None, '.2f')}** | "
                  f"{_fmt(c and c['cold_seconds'])} | {c['label'] + ', ' + str(c['N']) if c else '—'} | "
                  f"{_fmt(c['cold_seconds'] / ps if (c and ps) else None, '.2f')} |")
     L += ["", "Warm ratio: rodopt (NLP built for that structure) and solve_bvp re-timed "
-          "interleaved, 15 times each, medians. Cold: the first call, including building "
+          "interleaved, 15 times each, medians. *Of which IPOPT*: the median time of the "
+          "IPOPT call inside those solves (CasADi's nlpsol, 4 iterations): the floor under "
+          "rodopt's own set-up and post-processing. Cold: the first call, including building "
           "the CasADi graph and the IPOPT solver, against the same solve_bvp time."]
     L += ["", "## All variants and peers (cantilever α = 2)", "",
           "| variant | N / tol | warm s | cold s | iterations | tip error | status |",
