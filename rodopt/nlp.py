@@ -23,7 +23,7 @@ import numpy as np
 
 from . import energy as en
 from . import geometry
-from .model import PARAM_ORDER, PARAM_SIZES, Structure, param_slices
+from .model import PARAM_SIZES, Structure, param_slices
 
 _CACHE: "OrderedDict[tuple, RodNLP]" = OrderedDict()
 _CACHE_SIZE = 16
@@ -60,6 +60,19 @@ class EdgeState:
     def positions(self) -> np.ndarray:
         """Nodes, shape (N+1, 3)."""
         return np.vstack([self.x0, self.x0 + np.cumsum(self.r[:, None] * self.dirs, axis=0)])
+
+
+class _Slices(dict):
+    """``name -> p[slice]``, created on first access (a CasADi slice costs ~10 µs and most
+    structures use a few of the parameters)."""
+
+    def __init__(self, p, slices: dict) -> None:
+        super().__init__()
+        self._p, self._slices = p, slices
+
+    def __missing__(self, name: str):
+        v = self[name] = self._p[self._slices[name]]
+        return v
 
 
 def _cached(key, build):
@@ -118,7 +131,7 @@ class RodNLP:
     """
 
     def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx",
-                 jit: bool = False) -> None:
+                 jit: bool = False, p: Optional[ca.MX] = None) -> None:
         self.st = st
         N, h = st.N, 1.0 / st.N
         # MX: vectorised operations are single graph nodes, so building is O(1) in N;
@@ -126,8 +139,9 @@ class RodNLP:
         S = ca.MX if graph == "mx" else ca.SX
         self._S = S
         pslc = param_slices()
-        self.p = p = S.sym("p", sum(PARAM_SIZES.values()))
-        P = {name: p[pslc[name]] for name in PARAM_ORDER}
+        # p: a parameter symbol shared with other levels (StackedNLP)
+        self.p = p = S.sym("p", sum(PARAM_SIZES.values())) if p is None else p
+        P = _Slices(p, pslc)  # the named parameters, sliced on first use
         self.slices, self.lbx, self.ubx = self._layout(st)
         self.x = S.sym("x", int(self.lbx.size))
         V = {name: self.x[sl] for name, sl in self.slices.items()}
@@ -157,7 +171,7 @@ class RodNLP:
         if free_len:
             r = V["length"].T  # 1×N
         else:
-            r = ca.DM.ones(1, N) * h
+            r = np.full((1, N), h)  # numpy: the equal-edge weights fold into constants
         lam = V["lambda"] if st.length_mode == "penalty" else 1.0
 
         # --- ends -----------------------------------------------------------------
@@ -287,9 +301,16 @@ class RodNLP:
         outs = [E_bend, E_twist, W, x0, self.g, ca.gradient(lagr, p)]
         # one flat output: a single DM → numpy conversion per call (see post_values)
         self.post_sizes = [int(o.numel()) if hasattr(o, "numel") else 1 for o in outs]
-        self.post = ca.Function("post", [self.x, p, lam_g],
-                                [ca.vertcat(*[ca.vec(ca.MX(o) if S is ca.MX else ca.SX(o)) for o in outs])])
+        self.post_flat = ca.vertcat(*[ca.vec(o) if isinstance(o, S) else S(o) for o in outs])
         self._lam_g_sym, self._lagr = lam_g, lagr
+
+    @property
+    def post(self) -> ca.Function:
+        """``(x, p, lam_g)`` → everything a Result needs, flat (split by ``post_values``);
+        built on first use (the levels of a StackedNLP use the stack's own)."""
+        if not hasattr(self, "_post"):
+            self._post = ca.Function("post", [self.x, self.p, self._lam_g_sym], [self.post_flat])
+        return self._post
 
     @staticmethod
     def _layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -415,8 +436,9 @@ class StackedNLP:
     """Several resolutions of one scene in a single NLP (block-diagonal Hessian): the
     Richardson levels N, 2N, 4N are solved by one IPOPT call, paying its fixed cost once.
 
-    The levels' graphs are inlined into one graph over the stacked variables (a call node
-    per level would cost 3× in ``nlpsol`` construction and 20 % per solve).
+    The levels share one parameter symbol and the stacked variables are the concatenation
+    of their symbols, so the NLP is one graph (a call node per level would cost 3× in
+    ``nlpsol`` construction and 20 % per solve).
 
     Parameters
     ----------
@@ -433,29 +455,26 @@ class StackedNLP:
     """
 
     def __init__(self, structures: list, ipopt: dict) -> None:
-        self.levels = [RodNLP(st, None) for st in structures]
+        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
+        self.levels = [RodNLP(st, None, p=p) for st in structures]  # one shared p
         n = [lv.n_var for lv in self.levels]
         m = [lv.n_con for lv in self.levels]
         self.n_var, self.n_con = int(sum(n)), int(sum(m))
         self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
         self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
-        x = ca.MX.sym("x", self.n_var)
-        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
-        lam = ca.MX.sym("lam_g", self.n_con)
-        f, g, outs = 0, [], []
-        for lv, xs, gs in zip(self.levels, self.x_slices, self.g_slices):
-            fg = ca.Function("level", [lv.x, lv.p], [lv.f, lv.g])
-            fk, gk = fg.call([x[xs], p], True, False)  # inlined
-            f += fk
-            g.append(gk)
-            outs.append(lv.post.call([x[xs], p, lam[gs]], True, False)[0])
+        # the stacked variables are the concatenation of the levels' own symbols (valid
+        # Function inputs): one graph, no call nodes, nothing copied
+        x = ca.vertcat(*[lv.x for lv in self.levels])
+        lam = ca.vertcat(*[lv._lam_g_sym for lv in self.levels])
+        f = sum(lv.f for lv in self.levels)
+        g = [lv.g for lv in self.levels]
         self.lbx = np.concatenate([lv.lbx for lv in self.levels])
         self.ubx = np.concatenate([lv.ubx for lv in self.levels])
         self.lbg = np.concatenate([lv.lbg for lv in self.levels])
         self.ubg = np.concatenate([lv.ubg for lv in self.levels])
         opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
-        self.post = ca.Function("post_stack", [x, p, lam], [ca.vertcat(*outs)])
+        self.post = ca.Function("post_stack", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """``RodNLP.post_values`` of every level, by one CasADi call."""
