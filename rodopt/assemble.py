@@ -119,12 +119,15 @@ def iterations(ipstats: dict) -> int:
 
 def make_stats(st: Structure, nlp, status: st_.Status, ipstats: dict, build: float, solve_s: float,
                reused: bool, warm: bool, viol: float, extra: Optional[dict] = None) -> Stats:
+    extra = dict(extra or {})
+    if getattr(nlp, "origin", None):  # a compiled NLP (rodopt.compiled)
+        extra["compiled"] = {"origin": nlp.origin, "build_seconds": nlp.seconds, "path": str(nlp.path)}
     return Stats(iterations=iterations(ipstats), build_seconds=build, solve_seconds=solve_s,
                  variables=nlp.n_var, constraints=nlp.n_con, model=st.model,
                  length_mode=st.length_mode, variant=st.variant,
                  clamp="/".join(f for f in (st.start_form, st.end_form) if f) or "none",
                  reused=reused, warm_start=warm, constraint_violation=viol,
-                 ipopt_status=status.ipopt, extra=extra or {})
+                 ipopt_status=status.ipopt, extra=extra)
 
 
 def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.ndarray,

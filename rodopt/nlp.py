@@ -87,9 +87,14 @@ def _cached(key, build):
 
 
 def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) -> tuple["RodNLP", bool]:
-    """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached)."""
-    return _cached((st, tuple(sorted(ipopt.items())), graph, jit),
-                   lambda: RodNLP(st, ipopt, graph=graph, jit=jit))
+    """Return the cached NLP for ``st`` and ``ipopt`` options (and whether it was cached);
+    ``jit``: compiled, through the on-disk cache of ``rodopt.compiled``."""
+    def build():
+        if jit:
+            from .compiled import compiled_nlp
+            return compiled_nlp([st], ipopt, graph)
+        return RodNLP(st, ipopt, graph=graph)
+    return _cached((st, tuple(sorted(ipopt.items())), graph, jit), build)
 
 
 def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -125,13 +130,14 @@ class RodNLP:
         IPOPT options (without the ``ipopt.`` prefix); None builds no solver.
     graph : {"mx", "sx"}
         CasADi graph type (MX: vectorised nodes, O(1) construction; SX: scalar graph).
-    jit : bool
-        Generate C code for the NLP functions and compile it with the system compiler
-        (CasADi JIT, ``compiler="shell"``); the compiled solver is cached in-process.
+    p : casadi.MX, optional
+        A parameter symbol to share (the levels of a ``StackedNLP``).
+
+    A compiled variant without the symbolic build is ``rodopt.compiled.CompiledNLP``.
     """
 
     def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx",
-                 jit: bool = False, p: Optional[ca.MX] = None) -> None:
+                 p: Optional[ca.MX] = None) -> None:
         self.st = st
         N, h = st.N, 1.0 / st.N
         # MX: vectorised operations are single graph nodes, so building is O(1) in N;
@@ -291,8 +297,6 @@ class RodNLP:
         if ipopt is not None:  # None: a level of a StackedNLP, which owns the solver
             # rodopt computes ∂L/∂p itself (reactions): CasADi's lam_p/lam_x are not needed
             opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
-            if jit:
-                opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"], "verbose": False})
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g}, opts)
         lam_g = S.sym("lam_g", self.n_con)
         lagr = f + (ca.dot(lam_g, self.g) if self.n_con else 0)
@@ -474,7 +478,7 @@ class StackedNLP:
         self.ubg = np.concatenate([lv.ubg for lv in self.levels])
         opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
-        self.post = ca.Function("post_stack", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
+        self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """``RodNLP.post_values`` of every level, by one CasADi call."""
@@ -487,7 +491,11 @@ class StackedNLP:
         return out
 
 
-def get_stacked(structures: list, ipopt: dict) -> tuple["StackedNLP", bool]:
-    """Cached ``StackedNLP`` for these structures and options."""
-    return _cached(("stack", tuple(structures), tuple(sorted(ipopt.items()))),
-                   lambda: StackedNLP(structures, ipopt))
+def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple["StackedNLP", bool]:
+    """Cached ``StackedNLP`` for these structures and options (``jit``: compiled)."""
+    def build():
+        if jit:
+            from .compiled import compiled_nlp
+            return compiled_nlp(list(structures), ipopt)
+        return StackedNLP(structures, ipopt)
+    return _cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)

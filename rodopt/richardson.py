@@ -39,7 +39,7 @@ def _combine(values: list):
     return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
 
 
-def solve_levels(scene, sts: list, initial, ipopt: dict) -> Result:
+def solve_levels(scene, sts: list, initial, ipopt: dict, jit: bool = False) -> Result:
     """Solve the levels ``sts`` (N, 2N[, 4N]) of a (non-ring) scene in one IPOPT call from
     ``initial`` (see ``rodopt.guess.initial_state``; a Result is not used) and return the
     extrapolated ``Result``; the error estimates (size of the last Romberg
@@ -50,7 +50,7 @@ def solve_levels(scene, sts: list, initial, ipopt: dict) -> Result:
     p = flatten_parameters(scaled_parameters(scene))  # one parameter vector for all levels
     _check_scene_numbers(scene, sts[0], p)
     t0 = time.perf_counter()
-    stack, reused = _build(lambda: get_stacked(sts, ipopt))
+    stack, reused = _build(lambda: get_stacked(sts, ipopt, jit))
     build = 0.0 if reused else time.perf_counter() - t0
     framed = sts[0].model == "framed"
     if initial is None or hasattr(initial, "_raw"):  # a Result of one level cannot seed all

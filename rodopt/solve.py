@@ -165,8 +165,10 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     graph : {"mx", "sx"}
         CasADi graph type of the NLP (MX is faster to build and to evaluate here).
     jit : bool
-        Compile the NLP functions to C (CasADi JIT with the system compiler): seconds of
-        compilation for a few percent per solve (see results/speed-vs-error.md).
+        Use the NLP compiled to C and cached on disk (``rodopt.compiled``): the first
+        build of a structure compiles (about a second, needs a C compiler); every later
+        build, in any process, loads it in milliseconds instead of rebuilding the
+        symbolic derivatives.  ``res.stats.extra["compiled"]`` says which happened.
     richardson : {None, 2, 3}
         Also solve at 2N (and 4N) and return the Richardson-extrapolated nodes (at the N
         mesh), energies and reactions (equal-edge mode only); the error estimates are in
@@ -190,7 +192,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                           model=model, mesh_bound=mesh_bound, penalty=penalty)
         sts = [replace(st, N=st.N * 2**k) for k in range(richardson)]
-        return solve_levels(scene, sts, initial, _ipopt_options(tol, max_iter, verbose, ipopt))
+        return solve_levels(scene, sts, initial, _ipopt_options(tol, max_iter, verbose, ipopt), bool(jit))
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)

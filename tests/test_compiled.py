@@ -1,0 +1,81 @@
+"""The compiled NLP cache (``solve(..., jit=True)``, rodopt.compiled): the same
+equilibria as the symbolic NLP, compiled once, loaded from disk afterwards, and a clear
+error without a compiler.  Each compile takes about half a second."""
+import numpy as np
+import pytest
+
+import rodopt as R
+from rodopt import compiled
+from rodopt.nlp import clear_cache
+
+SCENE = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2.0, 0)))
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("RODOPT_CACHE", str(tmp_path))
+    clear_cache()
+    yield tmp_path
+    clear_cache()
+
+
+@pytest.mark.parametrize("kw", [dict(N=30), dict(N=8, richardson=3)])
+def test_compiled_equals_symbolic_and_is_reused_from_disk(cache, kw):
+    kw = dict(kw)
+    N = kw.pop("N")
+    sym = R.solve(SCENE, N, **kw)
+    first = R.solve(SCENE, N, jit=True, **kw)
+    assert first.stats.extra["compiled"]["origin"] == "compiled"
+    assert len(list(cache.glob("*.so"))) == 1 and len(list(cache.glob("*.json"))) == 1
+    clear_cache()  # a new process would start here: nothing in memory
+    again = R.solve(SCENE, N, jit=True, **kw)
+    assert again.stats.extra["compiled"]["origin"] == "loaded"
+    for res in (first, again):
+        assert res.success and res.stats.iterations == sym.stats.iterations
+        # the same functions, compiled: the same IPOPT iterates up to round-off
+        np.testing.assert_allclose(res.positions, sym.positions, rtol=0, atol=1e-12)
+        assert res.energy == pytest.approx(sym.energy, abs=1e-12)
+        np.testing.assert_allclose(res.reactions["start"].force, sym.reactions["start"].force, atol=1e-10)
+
+
+def test_loaded_nlp_builds_symbols_only_when_needed(cache):
+    """A loaded NLP has no symbolic graph until the stability analysis asks for one."""
+    R.solve(SCENE, 20, jit=True)
+    clear_cache()
+    res = R.solve(R.problem("euler-pinned").scene, 20, jit=True)
+    nlp = res._raw["nlp"]
+    assert "_sym" not in nlp.__dict__
+    sym = R.solve(R.problem("euler-pinned").scene, 20)
+    assert res.stability.verdict == sym.stability.verdict == "stable"
+    assert res.stability.eigenvalues[0] == pytest.approx(sym.stability.eigenvalues[0], rel=1e-9)
+    assert "_sym" in nlp.__dict__
+
+
+def test_structures_get_their_own_library(cache):
+    R.solve(SCENE, 10, jit=True)
+    R.solve(SCENE, 12, jit=True)
+    R.solve(SCENE, 10, jit=True, variant="tan")
+    assert len(list(cache.glob("*.so"))) == 3
+
+
+def test_incomplete_entry_is_rebuilt(cache):
+    """The metadata file is written last: a library without it (an interrupted
+    compile) is compiled again."""
+    R.solve(SCENE, 10, jit=True)
+    for f in cache.glob("*.json"):
+        f.unlink()
+    clear_cache()
+    res = R.solve(SCENE, 10, jit=True)
+    assert res.success and res.stats.extra["compiled"]["origin"] == "compiled"
+
+
+def test_missing_compiler_is_a_clear_error(cache, monkeypatch):
+    monkeypatch.setenv("CC", "no-such-compiler-rodopt")
+    with pytest.raises(ValueError, match=r"jit=True needs a C compiler: 'no-such-compiler-rodopt'"):
+        R.solve(SCENE, 10, jit=True)
+
+
+def test_cache_dir_defaults(monkeypatch, tmp_path):
+    monkeypatch.delenv("RODOPT_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert compiled.cache_dir() == tmp_path / "rodopt"
