@@ -73,7 +73,10 @@ VARIANTS = {
     "rodopt free edges (total)": ({"length_mode": "total"}, [25, 50, 100, 200]),
     "rodopt unit tangents (spatial)": ({"model": "spatial"}, [50, 100, 200, 400, 800]),
     "rodopt SX graph": ({"graph": "sx"}, [50, 200, 800, 3200]),
-    "rodopt JIT-compiled C": ({"jit": True}, [200, 3200]),
+    # compiled to C and cached on disk (rodopt.compiled): "cold" = the first call ever
+    # (compiles), "cold_loaded" = the first call of a process that finds it cached
+    "rodopt compiled C": ({"jit": True}, [200, 800, 3200]),
+    "rodopt Richardson N,2N,4N compiled C": ({"richardson": 3, "jit": True}, [8, 10, 14, 20, 26, 32, 40]),
 }
 
 
@@ -87,8 +90,15 @@ def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
             t = time.perf_counter()
             solve(scene, N, **opts)
             cold = time.perf_counter() - t
+            loaded = None
+            if opts.get("jit"):  # again with nothing in memory: loads the compiled library
+                clear_cache()
+                t = time.perf_counter()
+                solve(scene, N, **opts)
+                loaded = time.perf_counter() - t
             warm, res = _median(lambda: solve(scene, N, **opts), repeat)
             rows.append({"label": label, "N": N, "seconds": warm, "cold_seconds": cold,
+                         "cold_loaded_seconds": loaded,
                          "iterations": res.stats.iterations, "status": res.status,
                          "error": float(np.linalg.norm(res.tip[:2] - TIP))})
     for tol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
@@ -106,7 +116,8 @@ def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
 
 def cheapest(rows: list[dict], label: str, target: float, key: str = "seconds") -> Optional[dict]:
     """The fastest row of ``label`` whose error is at most ``target``."""
-    ok = [r for r in rows if r["label"] == label and r["error"] <= target and r["status"] == "converged"]
+    ok = [r for r in rows if r["label"] == label and r["error"] <= target and r["status"] == "converged"
+          and r.get(key) is not None]
     return min(ok, key=lambda r: r[key]) if ok else None
 
 
@@ -134,6 +145,8 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
                         default=None)
         best_cold = min((r for l in labels if (r := cheapest(rows, l, target, "cold_seconds"))),
                         key=lambda r: r["cold_seconds"], default=None)
+        best_loaded = min((r for l in labels if (r := cheapest(rows, l, target, "cold_loaded_seconds"))),
+                          key=lambda r: r["cold_loaded_seconds"], default=None)
         ratio = None
         if peer and best_warm:
             opts, N = VARIANTS[best_warm["label"]][0], best_warm["N"]
@@ -144,7 +157,7 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
             # the IPOPT call alone (inside solve): the floor under any rodopt overhead
             ratio = {"rodopt": a, "solve_bvp": b, "ratio": a / b, "ipopt": statistics.median(ipopt_s)}
         out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold,
-                    "interleaved": ratio})
+                    "cold_loaded": best_loaded, "interleaved": ratio})
     return out
 
 
@@ -158,7 +171,12 @@ def scaling_study(Ns=(1000, 10000, 100000), quick: bool = False) -> list[dict]:
         first = solve(scene, N)
         cold = time.perf_counter() - t
         warm, res = _median(lambda: solve(scene, N), 3)
+        comp = solve(scene, N, jit=True).stats.extra["compiled"]  # compile into the cache
+        clear_cache()
+        loaded = solve(scene, N, jit=True)
         rows.append({"N": N, "build_seconds": first.stats.build_seconds, "cold_seconds": cold,
+                     "compile_seconds": comp["build_seconds"] if comp["origin"] == "compiled" else None,
+                     "build_loaded_seconds": loaded.stats.build_seconds,
                      "solve_seconds": res.stats.solve_seconds, "warm_total_seconds": warm,
                      "iterations": res.stats.iterations,
                      "per_iteration_ms": 1e3 * res.stats.solve_seconds / max(res.stats.iterations, 1),
@@ -206,28 +224,37 @@ def render(data: dict) -> str:
          "built for that structure, *cold* = first call including the build.", "",
          "## Planar cantilever α = PL²/B = 2: time to reach a tip error", "",
          "| target tip error | solve_bvp tol | solve_bvp s | rodopt warm s | of which IPOPT s "
-         "| variant, N | **ratio warm / solve_bvp** | rodopt cold s | variant, N | ratio cold / solve_bvp |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "| variant, N | **ratio warm / solve_bvp** | rodopt cold s | variant, N | ratio cold / solve_bvp "
+         "| cold, compiled NLP cached s | variant, N | ratio |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in data["targets"]:
         p, w, c, iv = t["peer"], t["warm"], t["cold"], t.get("interleaved")
+        cl = t.get("cold_loaded")
         ps = iv["solve_bvp"] if iv else (p["seconds"] if p else None)
         L.append(f"| {t['target']:.0e} | {p['tol']:.0e} | {_fmt(ps)} | "
                  f"{_fmt(iv['rodopt'] if iv else None)} | {_fmt(iv.get('ipopt') if iv else None)} | "
                  f"{w['label'] + ', ' + str(w['N']) if w else '—'} | "
                  f"**{_fmt(iv['ratio'] if iv else None, '.2f')}** | "
                  f"{_fmt(c and c['cold_seconds'])} | {c['label'] + ', ' + str(c['N']) if c else '—'} | "
-                 f"{_fmt(c['cold_seconds'] / ps if (c and ps) else None, '.2f')} |")
+                 f"{_fmt(c['cold_seconds'] / ps if (c and ps) else None, '.2f')} | "
+                 f"{_fmt(cl and cl['cold_loaded_seconds'])} | {cl['label'] + ', ' + str(cl['N']) if cl else '—'} | "
+                 f"{_fmt(cl['cold_loaded_seconds'] / ps if (cl and ps) else None, '.2f')} |")
     L += ["", "Warm ratio: rodopt (NLP built for that structure) and solve_bvp re-timed "
           "interleaved, 15 times each, medians. *Of which IPOPT*: the median time of the "
           "IPOPT call inside those solves (CasADi's nlpsol, 4 iterations): the floor under "
           "rodopt's own set-up and post-processing. Cold: the first call, including building "
-          "the CasADi graph and the IPOPT solver, against the same solve_bvp time."]
+          "the CasADi graph and the IPOPT solver, against the same solve_bvp time. *Cold, "
+          "compiled NLP cached*: the first call of a process (nothing in memory) with "
+          "`jit=True` when an earlier run has compiled that structure into the on-disk cache "
+          "(`rodopt.compiled`); the compile itself (0.5–1 s, once per structure) is in the "
+          "cold column of the compiled rows below."]
     L += ["", "## All variants and peers (cantilever α = 2)", "",
-          "| variant | N / tol | warm s | cold s | iterations | tip error | status |",
-          "|---|---|---|---|---|---|---|"]
+          "| variant | N / tol | warm s | cold s | cold, cached s | iterations | tip error | status |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in data["cantilever"]:
         nt = r["N"] if r.get("N") is not None else f"tol {r.get('tol'):.0e}"
         L.append(f"| {r['label']} | {nt} | {_fmt(r['seconds'])} | {_fmt(r['cold_seconds'])} | "
+                 f"{_fmt(r.get('cold_loaded_seconds'))} | "
                  f"{_fmt(r['iterations'], 'd') if r['iterations'] is not None else '—'} | "
                  f"{r['error']:.2e} | {r['status']} |")
     pe = data.get("pyelastica")
@@ -260,10 +287,12 @@ def render(data: dict) -> str:
           "problems below (build, solve, iterations, energy and shape errors against the "
           "closed forms)."]
     L += ["", "## Scaling (planar cantilever)", "",
-          "| N | build s | cold total s | solve s | iterations | ms / iteration | tip error | peak RSS MB |",
-          "|---|---|---|---|---|---|---|---|"]
+          "| N | build s | build from the compiled cache s | compile s (once) | cold total s | solve s "
+          "| iterations | ms / iteration | tip error | peak RSS MB |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
     for r in data["scaling"]:
-        L.append(f"| {r['N']} | {r['build_seconds']:.3f} | {r['cold_seconds']:.3f} | "
+        L.append(f"| {r['N']} | {r['build_seconds']:.3f} | {_fmt(r.get('build_loaded_seconds'), '.4f')} | "
+                 f"{_fmt(r.get('compile_seconds'), '.2f')} | {r['cold_seconds']:.3f} | "
                  f"{r['solve_seconds']:.3f} | {r['iterations']} | {r['per_iteration_ms']:.2f} | "
                  f"{r['error']:.2e} | {r['peak_rss_mb']:.0f} |")
     L += ["", "## Named problems (equal edges, node clamps)", ""]
@@ -290,14 +319,25 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
         _repository_benchmarks(out, progress)  # first: the report reads PyElastica's JSON
     data = {"machine": machine_info()}
     t0 = time.perf_counter()
-    for i, (key, name, fn) in enumerate(steps):
-        if progress:
-            sys.stderr.write(f"\r[{i + 1}/{len(steps)}] {name} ... ({time.perf_counter() - t0:.0f} s)")
-            sys.stderr.flush()
-        data[key] = fn()
+    import tempfile
+    saved = os.environ.get("RODOPT_CACHE")
+    with tempfile.TemporaryDirectory() as tmp:  # an empty compiled-NLP cache: compiles are timed
+        os.environ["RODOPT_CACHE"] = tmp
+        try:
+            for i, (key, name, fn) in enumerate(steps):
+                if progress:
+                    sys.stderr.write(f"\r[{i + 1}/{len(steps)}] {name} ... ({time.perf_counter() - t0:.0f} s)")
+                    sys.stderr.flush()
+                data[key] = fn()
+            data["targets"] = target_table(data["cantilever"])
+        finally:
+            if saved is None:
+                os.environ.pop("RODOPT_CACHE", None)
+            else:
+                os.environ["RODOPT_CACHE"] = saved
+            clear_cache()
     if progress:
         sys.stderr.write(f"\rdone in {time.perf_counter() - t0:.0f} s{' ' * 40}\n")
-    data["targets"] = target_table(data["cantilever"])
     pe = out / "peer-pyelastica.json"
     data["pyelastica"] = json.loads(pe.read_text()) if pe.exists() else None
     atomic_write_text(out / "speed-vs-error.md", render(data))
