@@ -76,7 +76,7 @@ VARIANTS = {
     # compiled to C and cached on disk (rodopt.compiled): "cold" = the first call ever
     # (compiles), "cold_loaded" = the first call of a process that finds it cached
     "rodopt compiled C": ({"jit": True}, [200, 800, 3200]),
-    "rodopt Richardson N,2N,4N compiled C": ({"richardson": 3, "jit": True}, [8, 10, 14, 20, 26, 32, 40]),
+    "rodopt Richardson N,2N,4N compiled C": ({"richardson": 3, "jit": True}, [8, 10, 14, 20, 26, 32, 40, 80, 160]),
 }
 
 
@@ -185,6 +185,37 @@ def scaling_study(Ns=(1000, 10000, 100000), quick: bool = False) -> list[dict]:
     return rows
 
 
+def helix_study(repeat: int = 5, quick: bool = False) -> list[dict]:
+    """The 3D twisted case against the peer a user would write: the named ``helix``
+    (framed model, both ends clamped) by rodopt, plain and Richardson, and by
+    ``solve_bvp`` on the Kirchhoff equations (``_peers.kirchhoff_solve_bvp``); warm
+    times, shape error and the error of the clamp force against the closed form."""
+    from .problems import load_problem
+    prob = load_problem("helix")
+    ref, rod = prob.reference, prob.scene.rod
+    n_ref = -np.asarray(ref.reactions["start"]["force"])  # internal force n(0)
+    rows = []
+    cases = [("rodopt framed", {}, N) for N in (50, 100, 200, 400)] + \
+            [("rodopt framed, Richardson N,2N,4N", {"richardson": 3}, N) for N in (8, 16, 32, 64)]
+    for label, opts, N in (cases[::2] if quick else cases):
+        prob.solve(N, **opts)  # build
+        sec, res = _median(lambda: prob.solve(N, **opts), repeat)
+        c = prob.compare(res)
+        rows.append({"label": label, "N": N, "seconds": sec, "iterations": res.stats.iterations,
+                     "status": res.status, "shape_error": c.shape_error,
+                     "force_error": c.reaction_errors["start.force"]})
+    for tol in ((1e-4, 1e-6) if quick else (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)):
+        _peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting, rod.length, tol)  # warm-up
+        sec, out = _median(lambda: _peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting,
+                                                              rod.length, tol), repeat)
+        rows.append({"label": "scipy solve_bvp, Kirchhoff equations", "N": None, "tol": tol,
+                     "seconds": sec, "iterations": None,
+                     "status": "converged" if out["success"] else "failed",
+                     "shape_error": float(np.max(np.linalg.norm(out["positions"] - ref.shape(out["s"]), axis=1))),
+                     "force_error": float(np.linalg.norm(out["force"] - n_ref))})
+    return rows
+
+
 def problems_study(Ns=(25, 50, 100, 200, 400), quick: bool = False) -> list[dict]:
     """Per named problem: build, solve, iterations and errors over N, fitted orders."""
     from .convergence import fitted_order
@@ -278,14 +309,25 @@ def render(data: dict) -> str:
     else:
         L.append("Not measured: PyElastica is not installed (optional; see "
                  "`benchmarks/peer_pyelastica.py`).")
-    L += ["", "## 3D, twisted", "",
-          "No peer here offers a static 3D solve with clamped end frames: a user would write a "
-          "shooting method for the Kirchhoff equations (12 unknowns at the first clamp, a "
-          "rotation parametrisation, and a good guess per problem), or run PyElastica's damped "
-          "dynamics (seconds to minutes, first order). rodopt's framed model is timed on the "
-          "named `helix`, `greenhill` and `michell-ring` problems in the table of named "
-          "problems below (build, solve, iterations, energy and shape errors against the "
-          "closed forms)."]
+    L += ["", "## 3D, twisted: the clamped helix", "",
+          "No packaged peer offers a static 3D solve with clamped end frames. What a user "
+          "would otherwise write is a collocation solver for the Kirchhoff equations: here "
+          "`scipy.integrate.solve_bvp` with 13 states (position, unit quaternion of the "
+          "material frame, internal force and moment), the clamps as 13 boundary conditions, "
+          "started from the reference positions *and frames* with zero force and moment "
+          "(`rodopt._peers.kirchhoff_solve_bvp`). rodopt solves the named `helix` problem "
+          "(framed model) from the reference positions only. Warm times (rodopt's NLP "
+          "built), medians; errors against the closed form (shape: max node distance; "
+          "force: the clamp force).", "",
+          "| method | N / tol | warm s | iterations | shape error | force error | status |",
+          "|---|---|---|---|---|---|---|"]
+    for r in data.get("helix") or []:
+        nt = r["N"] if r.get("N") is not None else f"tol {r.get('tol'):.0e}"
+        L.append(f"| {r['label']} | {nt} | {_fmt(r['seconds'])} | "
+                 f"{_fmt(r['iterations'], 'd') if r['iterations'] is not None else '—'} | "
+                 f"{r['shape_error']:.2e} | {r['force_error']:.2e} | {r['status']} |")
+    L += ["", "The Greenhill and Michell problems (framed, twisted) are timed in the table of "
+          "named problems below; their buckled branches are in results/stability.md."]
     L += ["", "## Scaling (planar cantilever)", "",
           "| N | build s | build from the compiled cache s | compile s (once) | cold total s | solve s "
           "| iterations | ms / iteration | tip error | peak RSS MB |",
@@ -314,6 +356,8 @@ def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) 
     out.mkdir(parents=True, exist_ok=True)
     steps = [("cantilever", "cantilever variants and peers", lambda: cantilever_study(repeat, quick)),
              ("scaling", "scaling to N = 10⁵", lambda: scaling_study(quick=quick)),
+             ("helix", "3D helix against solve_bvp on the Kirchhoff equations",
+              lambda: helix_study(quick=quick)),
              ("problems", "named problems", lambda: problems_study(quick=quick))]
     if not quick:
         _repository_benchmarks(out, progress)  # first: the report reads PyElastica's JSON
