@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -67,22 +68,23 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> 
     of the library."""
     out = cache_dir()
     out.mkdir(parents=True, exist_ok=True)
-    cc = os.environ.get("CC", "cc")
-    if shutil.which(cc) is None:
-        raise ValueError(f"jit=True needs a C compiler: {cc!r} was not found (set CC)")
+    cc = shlex.split(os.environ.get("CC", "cc")) or ["cc"]
+    if shutil.which(cc[0]) is None:
+        raise ValueError(f"jit=True needs a C compiler: {cc[0]!r} was not found (set CC)")
     with tempfile.TemporaryDirectory(dir=out) as tmp:
         cwd = os.getcwd()
-        try:  # CasADi writes the generated files into the working directory
+        try:  # CasADi writes the generated files into the working directory (not
+            # thread-safe: do not compile from several threads of one process at once)
             os.chdir(tmp)
             solver.generate_dependencies("nlp.c", {"with_header": False})
             post.generate("post.c", {"with_header": False})
         finally:
             os.chdir(cwd)
         lib = Path(tmp) / f"{key}.so"
-        run = subprocess.run([cc, "-O1", "-fPIC", "-shared", "nlp.c", "post.c", "-o", lib.name, "-lm"],
+        run = subprocess.run([*cc, "-O1", "-fPIC", "-shared", "nlp.c", "post.c", "-o", lib.name, "-lm"],
                              cwd=tmp, capture_output=True, text=True)
         if run.returncode != 0:
-            raise ValueError(f"jit=True: compiling the NLP with {cc!r} failed: "
+            raise ValueError(f"jit=True: compiling the NLP with {' '.join(cc)!r} failed: "
                              f"{(run.stderr or run.stdout).strip()[-400:]}")
         os.replace(lib, out / lib.name)  # the library first: the metadata marks completion
         meta = Path(tmp) / f"{key}.json"

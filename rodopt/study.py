@@ -86,16 +86,16 @@ def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
     rows = []
     for label, (opts, Ns) in VARIANTS.items():
         for N in (Ns[:4] if quick else Ns):
-            clear_cache()
-            t = time.perf_counter()
-            solve(scene, N, **opts)
-            cold = time.perf_counter() - t
-            loaded = None
-            if opts.get("jit"):  # again with nothing in memory: loads the compiled library
+            def cold_call():
                 clear_cache()
                 t = time.perf_counter()
                 solve(scene, N, **opts)
-                loaded = time.perf_counter() - t
+                return time.perf_counter() - t
+            # the first call: medians of 3 (the compiled rows compile once, on the first)
+            cold = cold_call() if opts.get("jit") else statistics.median(cold_call() for _ in range(3))
+            loaded = None
+            if opts.get("jit"):  # again with nothing in memory: loads the compiled library
+                loaded = statistics.median(cold_call() for _ in range(3))
             warm, res = _median(lambda: solve(scene, N, **opts), repeat)
             rows.append({"label": label, "N": N, "seconds": warm, "cold_seconds": cold,
                          "cold_loaded_seconds": loaded,
