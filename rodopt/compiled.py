@@ -12,8 +12,9 @@ only rebuilt, lazily, for what needs symbols (stability, arclength continuation)
 The cache key covers the structure(s), the graph type, CasADi's version and a digest of
 the rodopt modules that define the NLP, so a change of any of them compiles anew.  The
 directory is ``$RODOPT_CACHE`` if set, else ``$XDG_CACHE_HOME/rodopt`` or
-``~/.cache/rodopt``; it can be deleted at any time.  The C compiler is ``$CC`` (default
-``cc``).
+``~/.cache/rodopt``; it can be deleted at any time (entries are written to a temporary
+name and renamed, so a library a running process has loaded is never changed in place).
+The C compiler is ``$CC`` (default ``cc``).
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from .model import Structure
+from .nlp import RodNLP, StackedNLP
 
 _SOURCES = ("nlp.py", "energy.py", "geometry.py", "model.py", "compiled.py")
 _OPTS = {"print_time": False, "calc_lam_p": False, "calc_lam_x": False}
@@ -97,8 +99,12 @@ class _Level:
     """What rodopt needs of one resolution without its symbolic graph (``RodNLP``'s
     numeric methods work on it); symbolic attributes build the graph on first use."""
 
+    pack = RodNLP.pack
+    unpack = RodNLP.unpack
+    post_values = RodNLP.post_values
+    lagrangian_hessian = RodNLP.lagrangian_hessian
+
     def __init__(self, st: Structure, meta: dict, post: Optional[ca.Function], graph: str) -> None:
-        from .nlp import RodNLP
         self.st, self._graph = st, graph
         self.slices, self.lbx, self.ubx = RodNLP._layout(st)
         self.n_var, self.n_con = meta["n_var"], meta["n_con"]
@@ -115,15 +121,8 @@ class _Level:
         if name not in _SYMBOLIC:
             raise AttributeError(name)
         if "_sym" not in self.__dict__:
-            from .nlp import RodNLP
             self.__dict__["_sym"] = RodNLP(self.st, None, graph=self._graph)
         return getattr(self.__dict__["_sym"], name)
-
-
-def _numeric_methods():
-    from .nlp import RodNLP
-    for name in ("pack", "unpack", "post_values", "lagrangian_hessian"):
-        setattr(_Level, name, getattr(RodNLP, name))
 
 
 class CompiledNLP(_Level):
@@ -155,9 +154,7 @@ class CompiledStack:
         self.lbg = np.concatenate([lv.lbg for lv in levels])
         self.ubg = np.concatenate([lv.ubg for lv in levels])
 
-    def post_values(self, x, p, lam_g) -> list:
-        from .nlp import StackedNLP
-        return StackedNLP.post_values(self, x, p, lam_g)
+    post_values = StackedNLP.post_values
 
 
 def _load(key: str, structures: list, ipopt: dict, graph: str):
@@ -180,9 +177,8 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
     (``CompiledStack``): loaded from the cache, or built, compiled and stored first."""
     t0 = time.perf_counter()
     key = _key(structures, graph)
-    origin = "loaded"
-    if not (cache_dir() / f"{key}.json").exists():
-        from .nlp import RodNLP, StackedNLP
+
+    def build() -> None:
         if len(structures) == 1:
             sym = RodNLP(structures[0], ipopt, graph=graph)
             levels = [sym]
@@ -190,10 +186,21 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
             sym = StackedNLP(structures, ipopt)
             levels = sym.levels
         _compile(key, sym.solver, sym.post, levels)
+
+    entry = [cache_dir() / f"{key}{ext}" for ext in (".so", ".json")]
+    origin = "loaded"
+    if not all(f.exists() for f in entry):
+        build()
         origin = "compiled"
-    nlp = _load(key, structures, ipopt, graph)
+    try:
+        nlp = _load(key, structures, ipopt, graph)
+    except (RuntimeError, OSError, ValueError, KeyError):
+        if origin == "compiled":
+            raise
+        for f in entry:  # a damaged entry (e.g. another CasADi build): compile it again
+            f.unlink(missing_ok=True)
+        build()
+        origin = "compiled"
+        nlp = _load(key, structures, ipopt, graph)
     nlp.origin, nlp.seconds = origin, time.perf_counter() - t0
     return nlp
-
-
-_numeric_methods()

@@ -171,8 +171,8 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         symbolic derivatives.  ``res.stats.extra["compiled"]`` says which happened.
     richardson : {None, 2, 3}
         Also solve at 2N (and 4N) and return the Richardson-extrapolated nodes (at the N
-        mesh), energies and reactions (equal-edge mode only); the error estimates are in
-        ``res.stats.extra["richardson"]``.
+        mesh), energies and reactions (equal-edge mode only; always the MX graph); the
+        error estimates are in ``res.stats.extra["richardson"]``.
 
     Returns
     -------
@@ -180,6 +180,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     """
     if not isinstance(scene, (Scene, Ring)):
         raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
+    choice("graph", graph, ("mx", "sx"))
     if richardson is not None:
         if richardson not in (2, 3) or isinstance(richardson, bool):
             raise ValueError(f"richardson must be None, 2 (N, 2N) or 3 (N, 2N, 4N), got {richardson!r}")
@@ -196,7 +197,6 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     _check_edge_clamp_reach(scene, st)
-    choice("graph", graph, ("mx", "sx"))
     ring = isinstance(scene, Ring)
     p = flatten_parameters(ring_parameters(scene, st.N) if ring else scaled_parameters(scene))
     _check_scene_numbers(scene, st, p)

@@ -69,6 +69,19 @@ def test_incomplete_entry_is_rebuilt(cache):
     assert res.success and res.stats.extra["compiled"]["origin"] == "compiled"
 
 
+def test_damaged_entry_is_rebuilt(cache):
+    """A library that cannot be loaded (truncated, or from another CasADi) is compiled
+    again instead of failing the solve.  (The entry is planted before any load: a
+    library this process has loaded stays mapped under its name.)"""
+    from rodopt.solve import structure_of
+    key = compiled._key([structure_of(SCENE, 11)], "mx")
+    (cache / f"{key}.so").write_bytes(b"not a library")
+    (cache / f"{key}.json").write_text('{"levels": []}')
+    res = R.solve(SCENE, 11, jit=True)
+    assert res.success and res.stats.extra["compiled"]["origin"] == "compiled"
+    assert (cache / f"{key}.so").stat().st_size > 1000
+
+
 def test_missing_compiler_is_a_clear_error(cache, monkeypatch):
     monkeypatch.setenv("CC", "no-such-compiler-rodopt")
     with pytest.raises(ValueError, match=r"jit=True needs a C compiler: 'no-such-compiler-rodopt'"):
