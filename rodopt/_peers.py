@@ -1,11 +1,13 @@
-"""Peers measured by the speed-vs-error study, on the α = 2 planar cantilever
-(L = B = 1, clamp at the origin along +x, dead tip force (0, −α, 0)).
+"""Peers measured by the speed-vs-error study: on the α = 2 planar cantilever (L = B = 1,
+clamp at the origin along +x, dead tip force (0, −α, 0)) and, in 3D, on the clamped helix.
 
 * ``solve_bvp``: scipy's collocation solver on the elastica ODE
   ``θ'' = α cos θ``, ``θ(0) = 0``, ``θ'(L) = 0``, ``x' = cos θ``, ``y' = sin θ``, from a
   straight start — what a user writes by hand per problem.
 * ``slsqp``: ``scipy.optimize.minimize(method="SLSQP")`` on the same discrete energy as
   rodopt (planar angles, node clamp), with an analytic gradient, no CasADi.
+* ``kirchhoff_solve_bvp``: the 3D peer — ``solve_bvp`` on the Kirchhoff equations of a
+  rod clamped at both ends (the named ``helix``).
 """
 from __future__ import annotations
 
@@ -86,9 +88,9 @@ def kirchhoff_solve_bvp(reference, B: float, C: float, L: float, tol: float,
         u = (m·t / C, m·d2 / B, m·d3 / B) in the material frame,
 
     with x, q given at s = 0 and x and the frame at s = L.  Started from the reference
-    shape and frames at ``nodes`` points with n = m = 0 — the information rodopt's own
-    solve of the named problem starts from.  Returns the solution's nodes at 201 points,
-    n(0), success and the message."""
+    positions and frames at ``nodes`` points with n = m = 0 (rodopt's named ``helix``
+    starts from the reference positions only).  Returns the solution's nodes at 201
+    points, n(0), success, the message and the final mesh size."""
     s = np.linspace(0.0, L, nodes)
     F = reference.frames(s)
     q0 = _quat_of(F)
