@@ -33,7 +33,8 @@ import casadi as ca
 import numpy as np
 
 from .model import Structure
-from .nlp import RodNLP, StackedNLP
+from .nlp import RodNLP
+from .richardson import StackedNLP
 
 _SOURCES = ("nlp.py", "energy.py", "geometry.py", "model.py", "compiled.py")
 _OPTS = {"print_time": False, "calc_lam_p": False, "calc_lam_x": False}

@@ -16,14 +16,15 @@ from __future__ import annotations
 import math
 import time
 
+import casadi as ca
 import numpy as np
 
 from . import status as st_
 from .assemble import assemble, checked_status, frames_of, make_stats, planar_frames, reactions_of, \
     violation
 from .guess import default_states, initial_state
-from .model import flatten_parameters, scaled_parameters
-from .nlp import get_stacked, run_solver
+from .model import PARAM_SIZES, flatten_parameters, scaled_parameters
+from .nlp import RodNLP, _cached, run_solver, split_post
 from .result import Result
 
 
@@ -37,6 +38,71 @@ def _combine(values: list):
     r1 = b + (b - a) / 3.0
     r2 = c + (c - b) / 3.0
     return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
+
+
+class StackedNLP:
+    """Several resolutions of one scene in a single NLP (block-diagonal Hessian): the
+    Richardson levels N, 2N, 4N are solved by one IPOPT call, paying its fixed cost once.
+
+    The levels share one parameter symbol and the stacked variables are the concatenation
+    of their symbols, so the NLP is one graph (a call node per level would cost 3× in
+    ``nlpsol`` construction and 20 % per solve).
+
+    Parameters
+    ----------
+    structures : list of Structure
+    ipopt : dict
+
+    Attributes
+    ----------
+    levels : list of RodNLP
+        One graph per resolution (no solver of their own).
+    post : casadi.Function
+        ``(x, p, lam_g)`` → the flat ``RodNLP.post`` outputs of every level, in order:
+        one call for all levels (split by ``post_values``).
+    """
+
+    def __init__(self, structures: list, ipopt: dict) -> None:
+        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
+        self.levels = [RodNLP(st, None, p=p) for st in structures]  # one shared p
+        n = [lv.n_var for lv in self.levels]
+        m = [lv.n_con for lv in self.levels]
+        self.n_var, self.n_con = int(sum(n)), int(sum(m))
+        self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
+        self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
+        # the stacked variables are the concatenation of the levels' own symbols (valid
+        # Function inputs): one graph, no call nodes, nothing copied
+        x = ca.vertcat(*[lv.x for lv in self.levels])
+        lam = ca.vertcat(*[lv._lam_g_sym for lv in self.levels])
+        f = sum(lv.f for lv in self.levels)
+        g = [lv.g for lv in self.levels]
+        self.lbx = np.concatenate([lv.lbx for lv in self.levels])
+        self.ubx = np.concatenate([lv.ubx for lv in self.levels])
+        self.lbg = np.concatenate([lv.lbg for lv in self.levels])
+        self.ubg = np.concatenate([lv.ubg for lv in self.levels])
+        opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
+        self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
+        self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
+        """``RodNLP.post_values`` of every level, by one CasADi call."""
+        v = np.asarray(self.post(x, p, lam_g)).reshape(-1)
+        out, k = [], 0
+        for lv in self.levels:
+            n = sum(lv.post_sizes)
+            out.append(split_post(v[k:k + n], lv.post_sizes))
+            k += n
+        return out
+
+
+def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple["StackedNLP", bool]:
+    """Cached ``StackedNLP`` for these structures and options (``jit``: compiled)."""
+    def build():
+        if jit:
+            from .compiled import compiled_nlp
+            return compiled_nlp(list(structures), ipopt)
+        return StackedNLP(structures, ipopt)
+    return _cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)
 
 
 def solve_levels(scene, sts: list, initial, ipopt: dict, jit: bool = False) -> Result:
