@@ -46,7 +46,12 @@ def compare(result, reference) -> Comparison:
     """Errors of ``result`` (a ``Result``) against ``reference`` (a continuum solution
     with ``energy``, ``shape(s)``, ``tip`` and ``reactions``)."""
     L, B = result.scene.rod.length, result.scene.rod.bending
-    s = node_arclengths(result.positions, L)
+    if result.stats.length_mode == "equal":
+        # node i sits at arc length i·L/N: exactly for a Richardson result (whose
+        # extrapolated polygon has unequal chords), to FEASIBILITY_TOL otherwise
+        s = np.linspace(0.0, L, len(result.positions))
+    else:
+        s = node_arclengths(result.positions, L)
     u = np.asarray(reference.shape(s))
     shape_err = float(np.max(np.linalg.norm(result.positions - u, axis=1)))
     tip_err = float(np.linalg.norm(result.positions[-1] - np.asarray(reference.tip)))

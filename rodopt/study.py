@@ -216,29 +216,45 @@ def helix_study(repeat: int = 5, quick: bool = False) -> list[dict]:
     return rows
 
 
-def problems_study(Ns=(25, 50, 100, 200, 400), quick: bool = False) -> list[dict]:
-    """Per named problem: build, solve, iterations and errors over N, fitted orders."""
+#: variants timed on every named problem: (solve options, N sweep)
+PROBLEM_VARIANTS = {
+    "equal/node": ({}, (25, 50, 100, 200, 400)),
+    "Richardson N,2N": ({"richardson": 2}, (12, 25, 50, 100)),
+    "Bergou tan²": ({"variant": "tan"}, (25, 50, 100, 200)),
+}
+
+
+def problems_study(quick: bool = False) -> list[dict]:
+    """Per named problem and variant: build, solve, iterations and errors over N, and
+    the fitted orders."""
     from .convergence import fitted_order
     from .problems import load_problem, problem_names
     out = []
     for name in problem_names():
         prob = load_problem(name)
-        rows = []
-        for N in (Ns[:3] if quick else Ns):
-            clear_cache()
-            first = prob.solve(N)
-            warm, res = _median(lambda: prob.solve(N), 3)
-            c = prob.compare(res) if res.success else None
-            rows.append({"N": N, "build_seconds": first.stats.build_seconds,
-                         "solve_seconds": res.stats.solve_seconds, "iterations": res.stats.iterations,
-                         "status": res.status, "model": res.stats.model,
-                         "energy_error": c.energy_error if c else math.nan,
-                         "shape_error": c.shape_error if c else math.nan,
-                         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024})
-        Nl = [r["N"] for r in rows]
-        out.append({"problem": name, "description": prob.description, "rows": rows,
-                    "order_energy": fitted_order(Nl, [r["energy_error"] for r in rows]),
-                    "order_shape": fitted_order(Nl, [r["shape_error"] for r in rows])})
+        entry = {"problem": name, "description": prob.description, "variants": []}
+        for label, (opts, Ns) in PROBLEM_VARIANTS.items():
+            rows, note = [], None
+            for N in (Ns[:3] if quick else Ns):
+                clear_cache()
+                try:
+                    first = prob.solve(N, **opts)
+                except ValueError as exc:  # e.g. Richardson on a ring
+                    note = str(exc)
+                    break
+                warm, res = _median(lambda: prob.solve(N, **opts), 3)
+                c = prob.compare(res) if res.success else None
+                rows.append({"N": N, "build_seconds": first.stats.build_seconds,
+                             "solve_seconds": res.stats.solve_seconds, "iterations": res.stats.iterations,
+                             "status": res.status, "model": res.stats.model,
+                             "energy_error": c.energy_error if c else math.nan,
+                             "shape_error": c.shape_error if c else math.nan})
+            Nl = [r["N"] for r in rows]
+            entry["variants"].append({
+                "label": label, "rows": rows, "note": note,
+                "order_energy": fitted_order(Nl, [r["energy_error"] for r in rows]) if len(rows) > 1 else None,
+                "order_shape": fitted_order(Nl, [r["shape_error"] for r in rows]) if len(rows) > 1 else None})
+        out.append(entry)
     return out
 
 
@@ -337,15 +353,24 @@ def render(data: dict) -> str:
                  f"{_fmt(r.get('compile_seconds'), '.2f')} | {r['cold_seconds']:.3f} | "
                  f"{r['solve_seconds']:.3f} | {r['iterations']} | {r['per_iteration_ms']:.2f} | "
                  f"{r['error']:.2e} | {r['peak_rss_mb']:.0f} |")
-    L += ["", "## Named problems (equal edges, node clamps)", ""]
+    L += ["", "## Named problems: variants against the references", "",
+          "Warm solve times; errors against each problem's continuum reference. Richardson "
+          "over N, 2N is one stacked IPOPT call (its N is the coarse level).", ""]
     for p in data["problems"]:
-        L += [f"### {p['problem']}", "", p["description"], "",
-              f"Fitted order: energy {_fmt(p['order_energy'], '.2f')}, shape {_fmt(p['order_shape'], '.2f')}.", "",
-              "| N | model | build s | solve s | iterations | energy error | shape error | status |",
-              "|---|---|---|---|---|---|---|---|"]
-        for r in p["rows"]:
-            L.append(f"| {r['N']} | {r['model']} | {r['build_seconds']:.4f} | {r['solve_seconds']:.4f} | "
-                     f"{r['iterations']} | {r['energy_error']:.2e} | {r['shape_error']:.2e} | {r['status']} |")
+        L += [f"### {p['problem']}", "", p["description"], ""]
+        for v in p["variants"]:
+            if v["note"] and not v["rows"]:
+                L.append(f"- {v['label']}: not available ({v['note']})")
+            else:
+                L.append(f"- {v['label']}: fitted order energy {_fmt(v['order_energy'], '.2f')}, "
+                         f"shape {_fmt(v['order_shape'], '.2f')}")
+        L += ["", "| variant | N | model | build s | solve s | iterations | energy error | shape error | status |",
+              "|---|---|---|---|---|---|---|---|---|"]
+        for v in p["variants"]:
+            for r in v["rows"]:
+                L.append(f"| {v['label']} | {r['N']} | {r['model']} | {r['build_seconds']:.4f} | "
+                         f"{r['solve_seconds']:.4f} | {r['iterations']} | {r['energy_error']:.2e} | "
+                         f"{r['shape_error']:.2e} | {r['status']} |")
         L.append("")
     return "\n".join(L) + "\n"
 

@@ -96,3 +96,15 @@ def test_richardson_takes_a_user_guess():
     assert default.success and res.success
     assert np.max(np.abs(default.positions[:, 1])) > 0.1
     np.testing.assert_allclose(res.positions, mirror, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["cantilever-tip-load", "euler-clamped", "clamped-s-curve"])
+def test_richardson_shape_order_against_the_reference(name, order):
+    """``compare`` places node i of an equal-edge result at s = i·L/N — for a Richardson
+    result too, whose extrapolated chords are unequal (re-parametrising by the polygon's
+    own arc length would add an O(h²) shift and hide the gain).  Two levels: order ≥ 3
+    in shape (measured 2.9, 2.9 and 4.0 over N = 12…100)."""
+    prob = R.problem(name)
+    Ns = [12, 25, 50, 100]
+    errs = [prob.compare(prob.solve(N, richardson=2)).shape_error for N in Ns]
+    assert order(Ns, errs) > 2.7
