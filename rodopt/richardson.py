@@ -4,7 +4,7 @@ half cells (e.g. a free end, where the spline is straight over the last half edg
 while κ vanishes only linearly) — so two levels leave O(h³) and three levels O(h⁴)
 (measured on the α = 2 cantilever: orders 3.0 and 4.0).
 
-All levels are solved in one IPOPT call (``rodopt.nlp.StackedNLP``) and post-processed
+All levels are solved in one IPOPT call (``StackedNLP``, below) and post-processed
 by one fused CasADi call.  Node i of the N mesh is node 2i of the 2N mesh (and 4i of the
 4N mesh), so node positions are extrapolated at the common nodes; energies are scalars,
 and the reactions are extrapolated through ``∂L/∂p``, on which they depend linearly.
