@@ -355,7 +355,9 @@ def render(data: dict) -> str:
                  f"{r['error']:.2e} | {r['peak_rss_mb']:.0f} |")
     L += ["", "## Named problems: variants against the references", "",
           "Warm solve times; errors against each problem's continuum reference. Richardson "
-          "over N, 2N is one stacked IPOPT call (its N is the coarse level).", ""]
+          "over N, 2N is one stacked IPOPT call (its N is the coarse level). Greenhill's "
+          "straight twisted rod is an exact discrete equilibrium at every N: its errors are "
+          "round-off and its fitted 'orders' mean nothing.", ""]
     for p in data["problems"]:
         L += [f"### {p['problem']}", "", p["description"], ""]
         for v in p["variants"]:
