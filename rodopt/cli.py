@@ -20,7 +20,9 @@ EXAMPLES = {
     "solve": ("examples:\n  rodopt solve                                  # default: cantilever-tip-load\n"
               "  rodopt solve euler-pinned --N 400 --set delta=0.5\n"
               "  rodopt solve cantilever-tip-load --set alpha=10 --json\n"
-              "  rodopt solve path/to/my-problem.toml\n"),
+              "  rodopt solve path/to/my-problem.toml\n"
+              "  rodopt solve cantilever-tip-load --N 20 --richardson 3   # N, 2N, 4N extrapolated\n"
+              "  rodopt solve helix --jit              # compiled NLP, cached on disk for later runs\n"),
     "convergence": ("examples:\n  rodopt convergence cantilever-tip-load\n"
                     "  rodopt convergence euler-clamped --Ns 20,40,80,160 --json\n"
                     "  rodopt convergence heavy-cantilever --plot convergence.png\n"),
@@ -54,12 +56,13 @@ def _parse_sets(items: Optional[list]) -> dict:
 
 def _solve_options(args) -> dict:
     opts = {}
-    for k in ("length_mode", "variant", "clamp"):
+    for k in ("length_mode", "variant", "clamp", "richardson"):
         v = getattr(args, k, None)
         if v is not None:
             opts[k] = v
-    if getattr(args, "verbose", False):
-        opts["verbose"] = True
+    for k in ("verbose", "jit"):
+        if getattr(args, k, False):
+            opts[k] = True
     return opts
 
 
@@ -73,6 +76,9 @@ def result_record(res, cmp=None) -> dict:
            "iterations": res.stats.iterations, "build_seconds": res.stats.build_seconds,
            "solve_seconds": res.stats.solve_seconds, "model": res.stats.model,
            "variables": res.stats.variables, "constraints": res.stats.constraints}
+    for k in ("richardson", "compiled"):  # error estimates; compiled or loaded (jit)
+        if k in res.stats.extra:
+            rec[k] = res.stats.extra[k]
     if cmp is not None:
         rec["errors"] = cmp.as_dict()
     return rec
@@ -120,6 +126,13 @@ def cmd_solve(args) -> int:
           f"solve {st.solve_seconds * 1e3:.1f} ms")
     print(f"  model      {st.model} ({st.length_mode} edges, clamp {st.clamp}), "
           f"{st.variables} variables, {st.constraints} constraints, N = {res.N}")
+    if "richardson" in st.extra:
+        r = st.extra["richardson"]
+        print(f"  Richardson levels N = {r['levels']}: estimated errors energy "
+              f"{r['energy_error_estimate']:.2e}, nodes {r['position_error_estimate']:.2e}")
+    if "compiled" in st.extra:
+        c = st.extra["compiled"]
+        print(f"  compiled   {c['origin']} in {c['build_seconds'] * 1e3:.1f} ms ({c['path']})")
     return 0 if res.success else 1
 
 
@@ -229,6 +242,10 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--length-mode", dest="length_mode", choices=("equal", "total", "penalty"))
     p.add_argument("--variant", choices=("sin", "tan"), help="bending term (paper: sin)")
     p.add_argument("--clamp", choices=("node", "edge"), help="clamp form (default node)")
+    p.add_argument("--richardson", type=int, choices=(2, 3),
+                   help="also solve at 2N (3: and 4N) in one IPOPT call and extrapolate")
+    p.add_argument("--jit", action="store_true",
+                   help="use the NLP compiled to C, cached on disk (compiles once per structure)")
 
 
 def build_parser() -> argparse.ArgumentParser:

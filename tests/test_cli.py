@@ -73,3 +73,22 @@ def test_study_quick(capsys, tmp_path):
     assert "solve_bvp" in md and "rodopt Richardson" in md and "cores" in md
     assert (tmp_path / "speed-vs-error.png").stat().st_size > 1000
     assert json.loads((tmp_path / "speed-vs-error.json").read_text())["targets"]
+
+
+def test_solve_richardson_and_jit(capsys, tmp_path, monkeypatch):
+    """--richardson extrapolates (smaller error than the plain solve at the same N, with
+    the estimates in the JSON); --jit compiles into $RODOPT_CACHE."""
+    from rodopt.nlp import clear_cache
+    code, out, _ = run(capsys, "solve", "--N", "20", "--json")
+    plain = json.loads(out)
+    code, out, _ = run(capsys, "solve", "--N", "20", "--richardson", "3", "--json")
+    rich = json.loads(out)
+    assert code == 0 and rich["richardson"]["levels"] == [20, 40, 80]
+    assert rich["errors"]["tip_error"] < 1e-3 * plain["errors"]["tip_error"]
+    monkeypatch.setenv("RODOPT_CACHE", str(tmp_path))
+    clear_cache()
+    code, out, _ = run(capsys, "solve", "--N", "16", "--jit")
+    assert code == 0 and "compiled   compiled in" in out and str(tmp_path) in out
+    clear_cache()
+    code, _, err = run(capsys, "solve", "michell-ring", "--richardson", "2")
+    assert code == 2 and "richardson is not available for a Ring" in err
