@@ -234,6 +234,13 @@ def cmd_study(args) -> int:
     return 0
 
 
+def _problem_arguments(p: argparse.ArgumentParser) -> None:
+    """The optional problem name (default: the built-in problem) and ``--N``."""
+    p.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
+                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
+    p.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a problem parameter (repeatable)")
@@ -259,9 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_list)
     s = sub.add_parser("solve", help="solve a named problem and compare with its reference",
                        epilog=EXAMPLES["solve"], formatter_class=fmt)
-    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
-                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
-    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+    _problem_arguments(s)
     _common(s)
     s.set_defaults(func=cmd_solve)
     s = sub.add_parser("convergence", help="errors against the reference over a sequence of N",
@@ -273,9 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_convergence)
     s = sub.add_parser("plot", help="solve a named problem and plot it over its reference",
                        epilog=EXAMPLES["plot"], formatter_class=fmt)
-    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
-                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
-    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
+    _problem_arguments(s)
     s.add_argument("--out", metavar="FILE", help="image to write, .png/.pdf/.svg "
                    "(default NAME.png in the current directory)")
     s.add_argument("--frames-every", dest="frames_every", type=int, metavar="K",
@@ -284,11 +287,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_plot)
     s = sub.add_parser("export", help="solve a named problem and write the shape to .csv/.npz/.vtp",
                        epilog=EXAMPLES["export"], formatter_class=fmt)
-    s.add_argument("name", nargs="?", default=DEFAULT_PROBLEM,
-                   help=f"problem name or .toml path (default {DEFAULT_PROBLEM})")
+    _problem_arguments(s)
     s.add_argument("--out", metavar="FILE", required=True,
                    help="file to write: .csv (per node), .npz (numpy) or .vtp (ParaView)")
-    s.add_argument("--N", type=int, default=None, help="number of edges (default: the problem's)")
     _common(s)
     s.set_defaults(func=cmd_export)
     s = sub.add_parser("study", help="regenerate results/: speed vs error, convergence, stability",

@@ -34,7 +34,7 @@ import numpy as np
 
 from .model import Structure
 from .nlp import RodNLP
-from .richardson import StackedNLP
+from .richardson import StackedNLP, stack_layout
 
 _SOURCES = ("nlp.py", "energy.py", "geometry.py", "model.py", "compiled.py")
 _OPTS = {"print_time": False, "calc_lam_p": False, "calc_lam_x": False}
@@ -145,15 +145,7 @@ class CompiledStack:
 
     def __init__(self, levels: list, solver: ca.Function, post: ca.Function) -> None:
         self.levels, self.solver, self.post = levels, solver, post
-        n = [lv.n_var for lv in levels]
-        m = [lv.n_con for lv in levels]
-        self.n_var, self.n_con = int(sum(n)), int(sum(m))
-        self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
-        self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
-        self.lbx = np.concatenate([lv.lbx for lv in levels])
-        self.ubx = np.concatenate([lv.ubx for lv in levels])
-        self.lbg = np.concatenate([lv.lbg for lv in levels])
-        self.ubg = np.concatenate([lv.ubg for lv in levels])
+        stack_layout(self, levels)
 
     post_values = StackedNLP.post_values
 

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from . import energy as en
+from . import status as st_
 from . import geometry
 from .model import PARAM_SIZES, Structure, param_slices
 
@@ -97,16 +98,25 @@ def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) ->
     return _cached((st, tuple(sorted(ipopt.items())), graph, jit), build)
 
 
-def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple:
     """One IPOPT call of ``nlp`` (a RodNLP or StackedNLP) from ``x0`` under parameters
-    ``p``: the solution and constraint multipliers.  The bounds are converted to CasADi
-    once, and the positional call skips the keyword dictionaries (~0.1 ms per solve)."""
+    ``p``: ``(x, lam_g, ipopt_stats, status)``.  An IPOPT/CasADi error becomes status
+    ``error`` with NaN ``x`` (reported, never a crash of the session).  The bounds are
+    converted to CasADi once, and the positional call skips the keyword dictionaries
+    (~0.1 ms per solve)."""
     if not hasattr(nlp, "_bounds_dm"):
         nlp._bounds_dm = [ca.DM(b) for b in (nlp.lbx, nlp.ubx, nlp.lbg, nlp.ubg)]
     lbx, ubx, lbg, ubg = nlp._bounds_dm
-    out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
+    try:
+        out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
+    except RuntimeError as exc:
+        ipstats = nlp.solver.stats()
+        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        return np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con), ipstats, status
+    ipstats = nlp.solver.stats()
     # outputs: x, f, g, lam_x, lam_g, lam_p (ca.nlpsol_out())
-    return out[0].full().reshape(-1), out[4].full().reshape(-1)
+    return (out[0].full().reshape(-1), out[4].full().reshape(-1), ipstats,
+            st_.from_ipopt(ipstats.get("return_status", "unknown")))
 
 
 def split_post(v: np.ndarray, sizes: list) -> tuple:

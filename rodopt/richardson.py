@@ -19,7 +19,6 @@ import time
 import casadi as ca
 import numpy as np
 
-from . import status as st_
 from .assemble import assemble, checked_status, frames_of, make_stats, planar_frames, reactions_of, \
     violation
 from .guess import default_states, initial_state
@@ -38,6 +37,18 @@ def _combine(values: list):
     r1 = b + (b - a) / 3.0
     r2 = c + (c - b) / 3.0
     return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
+
+
+def stack_layout(stack, levels: list) -> None:
+    """Sizes, slices and bounds of the stacked variables and constraints of ``levels``
+    (set on ``stack``: a StackedNLP or rodopt.compiled.CompiledStack)."""
+    n = [lv.n_var for lv in levels]
+    m = [lv.n_con for lv in levels]
+    stack.n_var, stack.n_con = int(sum(n)), int(sum(m))
+    stack.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
+    stack.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
+    for name in ("lbx", "ubx", "lbg", "ubg"):
+        setattr(stack, name, np.concatenate([getattr(lv, name) for lv in levels]))
 
 
 class StackedNLP:
@@ -65,21 +76,13 @@ class StackedNLP:
     def __init__(self, structures: list, ipopt: dict) -> None:
         p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
         self.levels = [RodNLP(st, None, p=p) for st in structures]  # one shared p
-        n = [lv.n_var for lv in self.levels]
-        m = [lv.n_con for lv in self.levels]
-        self.n_var, self.n_con = int(sum(n)), int(sum(m))
-        self.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
-        self.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
+        stack_layout(self, self.levels)
         # the stacked variables are the concatenation of the levels' own symbols (valid
         # Function inputs): one graph, no call nodes, nothing copied
         x = ca.vertcat(*[lv.x for lv in self.levels])
         lam = ca.vertcat(*[lv._lam_g_sym for lv in self.levels])
         f = sum(lv.f for lv in self.levels)
         g = [lv.g for lv in self.levels]
-        self.lbx = np.concatenate([lv.lbx for lv in self.levels])
-        self.ubx = np.concatenate([lv.ubx for lv in self.levels])
-        self.lbg = np.concatenate([lv.lbg for lv in self.levels])
-        self.ubg = np.concatenate([lv.ubg for lv in self.levels])
         opts = {"ipopt": dict(ipopt), "print_time": False, "calc_lam_p": False, "calc_lam_x": False}
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts)
         self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
@@ -125,14 +128,7 @@ def solve_levels(scene, sts: list, initial, ipopt: dict, jit: bool = False) -> R
         guesses = [initial_state(scene, st.N, initial, equal=True, directors=framed) for st in sts]
     x0 = np.concatenate([lv.pack(es) for es, lv in zip(guesses, stack.levels)])
     t1 = time.perf_counter()
-    try:
-        x, lam = run_solver(stack, x0, p)
-        ipstats = stack.solver.stats()
-        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
-    except RuntimeError as exc:
-        ipstats = stack.solver.stats()
-        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
-        x, lam = np.full(stack.n_var, np.nan), np.zeros(stack.n_con)
+    x, lam, ipstats, status = run_solver(stack, x0, p)
     solve_s = time.perf_counter() - t1
     levels = [r.N for r in sts]
     finite = bool(np.all(np.isfinite(x)))

@@ -9,7 +9,6 @@ from typing import Optional
 
 import numpy as np
 
-from . import status as st_
 from ._validate import choice, finite_scalar
 from .assemble import assemble
 from .energy import VARIANTS
@@ -217,16 +216,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
             x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
                                         directors=st.model == "framed"))
     t1 = time.perf_counter()
-    try:
-        x, lam_g = run_solver(nlp, x0, p)
-        ipstats = nlp.solver.stats()
-        status = st_.from_ipopt(ipstats.get("return_status", "unknown"))
-    except KeyboardInterrupt:
-        raise
-    except RuntimeError as exc:  # IPOPT/CasADi error: report, never crash the session
-        ipstats = nlp.solver.stats()
-        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
-        x, lam_g = np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con)
+    x, lam_g, ipstats, status = run_solver(nlp, x0, p)
     solve_s = time.perf_counter() - t1
     return assemble(scene, st, nlp, p, x, lam_g, status, ipstats, build, solve_s, reused, warm)
 
