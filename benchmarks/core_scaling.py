@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 import rodopt
-from rodopt.nlp import clear_cache
+from rodopt.nlp.cache import clear_cache
 
 TIP = np.array([0.839358279175, -0.493457480397])
 

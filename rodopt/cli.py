@@ -85,7 +85,7 @@ def result_record(res, cmp=None) -> dict:
 
 
 def cmd_list(args) -> int:
-    from .problems import load_problem, problem_names
+    from rodopt.problems.registry import load_problem, problem_names
     rows = [(n, load_problem(n).description) for n in problem_names()]
     if args.json:
         print(json.dumps([{"name": n, "description": d} for n, d in rows], indent=2))
@@ -100,7 +100,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .problems import load_problem
+    from rodopt.problems.registry import load_problem
     prob = load_problem(args.name, **_parse_sets(args.set))
     res = prob.solve(args.N, **_solve_options(args))
     cmp = prob.compare(res) if prob.reference is not None and res.success else None
@@ -158,8 +158,8 @@ def _write(fn, path: str, *args) -> None:
 
 
 def cmd_plot(args) -> int:
-    from .plotting import plot_result
-    from .problems import load_problem
+    from rodopt.problems.registry import load_problem
+    from rodopt.report.plotting import plot_result
     out = args.out
     prob = load_problem(args.name, **_parse_sets(args.set))
     if out is None:
@@ -174,8 +174,8 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export(args) -> int:
-    from . import export
-    from .problems import load_problem
+    from rodopt.problems.registry import load_problem
+    from rodopt.report import export
     fmt = _check_out(args.out, EXPORT_FORMATS, "--out")
     prob = load_problem(args.name, **_parse_sets(args.set))
     res = prob.solve(args.N, **_solve_options(args))
@@ -199,8 +199,8 @@ def _report_written(args, prob, res, fields: dict, wrote: str, unconverged_note:
 
 
 def cmd_convergence(args) -> int:
-    from .convergence import convergence_table
-    from .problems import load_problem
+    from rodopt.problems.convergence import convergence_table
+    from rodopt.problems.registry import load_problem
     if args.plot:
         _check_out(args.plot, PLOT_FORMATS, "--plot")
     prob = load_problem(args.name, **_parse_sets(args.set))
@@ -216,7 +216,7 @@ def cmd_convergence(args) -> int:
     else:
         print(table.render())
     if args.plot:
-        from .plotting import plot_convergence
+        from rodopt.report.plotting import plot_convergence
         _write(plot_convergence, args.plot, table)
         if not args.json:
             print(f"wrote {args.plot}")
@@ -225,7 +225,8 @@ def cmd_convergence(args) -> int:
 
 def cmd_study(args) -> int:
     from pathlib import Path
-    from .study import run
+
+    from rodopt.report.study import run
     if args.repeat < 1:
         raise ValueError(f"--repeat must be >= 1, got {args.repeat}")
     run(Path(args.out), quick=args.quick, repeat=args.repeat)

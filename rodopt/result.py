@@ -1,8 +1,17 @@
-"""The one result object of a solve: shape, frames, energies, reactions, status, stats."""
+"""The one result object of a solve — shape, frames, energies, reactions, status, stats
+— and the plain data it carries: ``Reaction``, ``Stats``, ``Stability`` with its
+``Verdict``, and the ``Solution`` record of the NLP point behind it.
+
+This module is data only: it computes nothing about the NLP.  A ``Result`` receives its
+stability analysis from the solver as a callable (evaluated on first access), so the
+data object never imports the analysis.
+"""
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from functools import cached_property
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -34,7 +43,7 @@ class Stats:
     build_seconds : float
         Time to build the CasADi graph and the IPOPT solver (0 if reused from the cache).
     solve_seconds : float
-        Time in IPOPT, including function evaluations.
+        Time of the IPOPT call, including its function evaluations.
     variables, constraints : int
         NLP size.
     model : str
@@ -44,9 +53,11 @@ class Stats:
     reused : bool
         Whether the NLP was reused from an earlier solve of the same structure.
     warm_start : bool
-        Whether multipliers from an earlier result were passed to IPOPT.
-    constraint_violation : float
-        Max |g| at the returned point, nondimensional (units of L).
+        Whether the primal start came from an earlier solution of the same structure
+        (its exact NLP variables); IPOPT's multipliers are not passed.
+    max_violation : float
+        Largest violation of the constraint rows and of the variable bounds at the
+        returned point, nondimensional (units of L).
     ipopt_status : str
         IPOPT's own return status.
     extra : dict
@@ -64,13 +75,100 @@ class Stats:
     clamp: str
     reused: bool
     warm_start: bool
-    constraint_violation: float
+    max_violation: float
     ipopt_status: str
     extra: dict = field(default_factory=dict)
 
     @property
     def total_seconds(self) -> float:
         return self.build_seconds + self.solve_seconds
+
+
+class Verdict(str, enum.Enum):
+    """A stability verdict (a ``str``, so ``verdict == "stable"`` reads as before)."""
+
+    STABLE = "stable"          #: no reduced eigenvalue below +tol
+    UNSTABLE = "unstable"      #: one below −tol
+    DEGENERATE = "degenerate"  #: the smallest within ±tol: a bifurcation, or a symmetry
+    UNKNOWN = "unknown"        #: not an equilibrium (the solve did not converge)
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Stability verdict of an equilibrium (computed by ``rodopt.nlp.stability``).
+
+    Attributes
+    ----------
+    verdict : Verdict
+    eigenvalues : (k,) array
+        Reduced-Hessian eigenvalues nearest zero, ascending; nondimensional (B = L = 1,
+        per unit length of the L² metric).
+    negative : int
+        Number of negative reduced eigenvalues (exact inertia count; −1 if unknown).
+    modes : (k, N+1, 3) array
+        Node displacements of the corresponding modes (max norm 1), in units of L.
+    vectors : (k, n) array
+        The modes in NLP variables.
+    method : str
+        ``"dense"``, ``"inertia+shift-invert"``, ``"shift-invert"`` or ``"none"``.
+    reason : str
+        Why the verdict is unknown (the result's status), else ``""``.
+    """
+
+    verdict: Verdict
+    eigenvalues: np.ndarray
+    negative: int
+    modes: np.ndarray
+    vectors: np.ndarray
+    method: str
+    reason: str = ""
+
+    @property
+    def stable(self) -> bool:
+        return self.verdict is Verdict.STABLE
+
+    @property
+    def smallest(self) -> float:
+        return float(self.eigenvalues[0]) if len(self.eigenvalues) else float("nan")
+
+    @classmethod
+    def unavailable(cls, status: str) -> "Stability":
+        """The verdict of a result that is not an equilibrium."""
+        return cls(Verdict.UNKNOWN, np.array([np.nan]), -1, np.zeros((0, 0, 3)),
+                   np.zeros((0, 0)), "none", reason=status)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The NLP point behind a result, nondimensional: what a warm start, the stability
+    analysis and continuation need.
+
+    Attributes
+    ----------
+    structure : rodopt.nlp.structure.Structure
+        The NLP's structural key.
+    x : (n,) array
+        Primal variables.
+    p : (m,) array
+        Flat parameter vector.
+    lam_g : (k,) array or None
+        Constraint multipliers (CasADi's sign convention), None for a predicted point.
+    nlp : object, optional
+        The built NLP (``RodNLP`` or a compiled one); None for a predicted point.
+    scene : Scene or Ring, optional
+        The scene whose numbers ``p`` are (None for a predicted point: its twist is
+        already extrapolated).
+    """
+
+    structure: Any
+    x: np.ndarray
+    p: np.ndarray
+    lam_g: Optional[np.ndarray] = None
+    nlp: Any = None
+    scene: Any = None
 
 
 @dataclass
@@ -80,9 +178,9 @@ class Result:
     Attributes
     ----------
     success : bool
-        True only if IPOPT converged and the constraints hold.
+        True only if IPOPT converged and rodopt's own checks hold.
     status : str
-        One of ``rodopt.status.STATUSES``.
+        One of ``rodopt.STATUSES``.
     message : str
         What happened and what to try.
     positions : (N+1, 3) array
@@ -96,10 +194,15 @@ class Result:
     reactions : dict
         ``"start"`` / ``"end"`` → ``Reaction`` for each Clamp or Pin.
     stats : Stats
-    scene : Scene
+    scene : Scene or Ring
     N : int
+    tangent_angles : (N,) array or None
+        Continuous tangent angles (planar model), radians.
+    solution : Solution or None
+        The NLP point (for warm starts and the analyses); None if there is none.
     stability : Stability
-        Stability verdict (``rodopt.stability``), computed on first access and cached.
+        Stability verdict, computed on first access (by the callable the solver handed
+        over) and cached.
     """
 
     success: bool
@@ -115,19 +218,15 @@ class Result:
     scene: Any
     N: int
     tangent_angles: Optional[np.ndarray] = None
-    _raw: dict = field(default_factory=dict, repr=False)
+    solution: Optional[Solution] = field(default=None, repr=False)
+    analyse: Optional[Callable[[Solution], Stability]] = field(default=None, repr=False, compare=False)
 
-    @property
-    def stability(self):
+    @cached_property
+    def stability(self) -> Stability:
         """The stability verdict of this equilibrium (computed on first access)."""
-        if "stability" not in self._raw:
-            from .stability import analyse, unavailable
-            raw = self._raw
-            if not self.success or "nlp" not in raw:
-                self._raw["stability"] = unavailable(self.status)
-            else:
-                self._raw["stability"] = analyse(raw["nlp"], raw["x"], raw["p"], raw["lam_g"])
-        return self._raw["stability"]
+        if not self.success or self.solution is None or self.analyse is None:
+            return Stability.unavailable(self.status)
+        return self.analyse(self.solution)
 
     @property
     def tip(self) -> np.ndarray:
@@ -137,16 +236,13 @@ class Result:
     @property
     def twist_angles(self) -> np.ndarray:
         """Twist between consecutive edges, (N−1,), radians."""
-        from .geometry import frame_twists
+        from rodopt.discrete.geometry import frame_twists
         return frame_twists(self.frames)
 
     def spline(self):
-        """The paper's framed spline of the solution (``rodopt.spline.FramedSpline``)."""
-        from .geometry import bishop_frames, frame_twist
-        from .spline import FramedSpline
-        bish = bishop_frames(self.positions, self.frames[0, :, 1])
-        phi = frame_twist(bish[:, :, 0], bish[:, :, 1], self.frames[:, :, 0], self.frames[:, :, 1])
-        return FramedSpline(self.positions, np.unwrap(phi), self.scene.rod.length)
+        """The paper's framed spline of the solution (``rodopt.discrete.spline.FramedSpline``)."""
+        from rodopt.discrete.spline import framed_spline
+        return framed_spline(self.positions, self.frames, self.scene.rod.length)
 
     def __repr__(self) -> str:
         return (f"Result(status={self.status!r}, N={self.N}, energy={self.energy:.10g}, "

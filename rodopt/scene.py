@@ -15,7 +15,9 @@ from typing import Optional, Tuple, Union
 
 import numpy as np
 
-from ._validate import choice, finite_scalar, vector3
+from rodopt.discrete.geometry import perpendicular
+
+from .validate import choice, finite_scalar, vector3
 
 Vec3 = Tuple[float, float, float]
 
@@ -72,13 +74,6 @@ class Rod:
         return cls(length=length, bending=B, twisting=C)
 
 
-def _default_normal(t: np.ndarray) -> np.ndarray:
-    """+z projected perpendicular to ``t`` (or +x if ``t`` is along z)."""
-    ref = np.array([0.0, 0.0, 1.0]) if abs(t[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    n = ref - np.dot(ref, t) * t
-    return n / np.linalg.norm(n)
-
-
 def _slide(name: str, slide) -> Optional[Vec3]:
     return None if slide is None else vector3(name, slide, unit=True)
 
@@ -125,7 +120,7 @@ class Clamp:
         t = np.array(vector3("Clamp.tangent", self.tangent, unit=True))
         set_(self, "tangent", tuple(float(v) for v in t))
         if self.normal is None:
-            n = _default_normal(t)
+            n = perpendicular(t)
         else:
             n = np.array(vector3("Clamp.normal", self.normal, unit=True))
             cos = float(np.dot(n, t))
@@ -140,6 +135,16 @@ class Clamp:
         set_(self, "slide", _slide("Clamp.slide", self.slide))
         set_(self, "force", vector3("Clamp.force", self.force))
         set_(self, "form", choice("Clamp.form", self.form, ("node", "edge")))
+
+    @property
+    def director(self) -> np.ndarray:
+        """The material director d2 the clamp holds, (3,): ``normal`` turned by ``turns``
+        about ``tangent``."""
+        t, n = np.asarray(self.tangent), np.asarray(self.normal)
+        a = 2.0 * math.pi * self.turns
+        if a == 0.0:
+            return n
+        return math.cos(a) * n + math.sin(a) * np.cross(t, n)
 
 
 @dataclass(frozen=True)
@@ -296,12 +301,6 @@ class Scene:
             raise ValueError(f"degenerate scene: the supports are exactly the rod length ({L:.6g}) apart, "
                              "so the only feasible shape is a straight taut rod; let one end slide "
                              "(slide=...) to load it axially")
-
-    @property
-    def is_planar_xy(self) -> bool:
-        """True if all data lie in the xy-plane and no twist is imposed (see ``model``)."""
-        from .model import classify
-        return classify(self) == "planar"
 
 
 @dataclass(frozen=True)

@@ -78,7 +78,7 @@ def test_study_quick(capsys, tmp_path):
 def test_solve_richardson_and_jit(capsys, tmp_path, monkeypatch):
     """--richardson extrapolates (smaller error than the plain solve at the same N, with
     the estimates in the JSON); --jit compiles into $RODOPT_CACHE."""
-    from rodopt.nlp import clear_cache
+    from rodopt.nlp.cache import clear_cache
     code, out, _ = run(capsys, "solve", "--N", "20", "--json")
     plain = json.loads(out)
     code, out, _ = run(capsys, "solve", "--N", "20", "--richardson", "3", "--json")

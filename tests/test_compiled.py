@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt import compiled
-from rodopt.nlp import clear_cache
+from rodopt.nlp import compiled
+from rodopt.nlp.cache import clear_cache
 
 SCENE = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2.0, 0)))
 
@@ -43,12 +43,12 @@ def test_loaded_nlp_builds_symbols_only_when_needed(cache):
     R.solve(SCENE, 20, jit=True)
     clear_cache()
     res = R.solve(R.problem("euler-pinned").scene, 20, jit=True)
-    nlp = res._raw["nlp"]
-    assert "_sym" not in nlp.__dict__
+    nlp = res.solution.nlp
+    assert "symbolic" not in nlp.__dict__
     sym = R.solve(R.problem("euler-pinned").scene, 20)
     assert res.stability.verdict == sym.stability.verdict == "stable"
     assert res.stability.eigenvalues[0] == pytest.approx(sym.stability.eigenvalues[0], rel=1e-9)
-    assert "_sym" in nlp.__dict__
+    assert "symbolic" in nlp.__dict__
 
 
 def test_structures_get_their_own_library(cache):
@@ -73,7 +73,7 @@ def test_damaged_entry_is_rebuilt(cache):
     """A library that cannot be loaded (truncated, or from another CasADi) is compiled
     again instead of failing the solve.  (The entry is planted before any load: a
     library this process has loaded stays mapped under its name.)"""
-    from rodopt.solve import structure_of
+    from rodopt.nlp.structure import structure_of
     key = compiled._key([structure_of(SCENE, 11)], "mx")
     (cache / f"{key}.so").write_bytes(b"not a library")
     (cache / f"{key}.json").write_text('{"levels": []}')

@@ -7,7 +7,7 @@ import pytest
 
 import rodopt as R
 import rodopt.references as ref
-from rodopt.arclength import arclength_continuation
+from rodopt.analysis.arclength import arclength_continuation
 
 ROD = R.Rod()
 
@@ -31,7 +31,8 @@ def test_clamped_loop_branch_in_gap():
     reference follows the same branch with solve_bvp from its previous solution."""
     gaps = [0.1, 0.15, 0.2, 0.3, 0.4]
     start = R.problem("clamped-loop")
-    scene = lambda g: R.Scene(ROD, R.Clamp(), R.Clamp(position=(-g, 0, 0)))
+    def scene(g):
+        return R.Scene(ROD, R.Clamp(), R.Clamp(position=(-g, 0, 0)))
     branch = R.continuation(scene, gaps, N=200, initial=start.reference.shape)
     assert branch.complete
     prev = start.reference

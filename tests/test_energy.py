@@ -13,9 +13,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from rodopt import geometry as geo
-from rodopt.energy import (bend_node, discrete_energy, twist_node)
-from rodopt.spline import FramedSpline
+from rodopt.discrete import geometry as geo
+from rodopt.discrete.energy import bend_node, discrete_energy, twist_node
+from rodopt.discrete.spline import FramedSpline
 
 EPS = np.finfo(float).eps
 

@@ -16,7 +16,7 @@ import pytest
 
 import rodopt as R
 from rodopt import references as ref
-from rodopt.assemble import FEASIBILITY_TOL
+from rodopt.nlp.assemble import FEASIBILITY_TOL
 
 ROD = R.Rod(length=1.0, bending=1.0, twisting=1.0)
 # α = PL²/B = 2 cantilever tip from the elliptic-integral solution (test_solve_core.py)
@@ -489,8 +489,10 @@ NAN, INF = math.nan, math.inf
     (lambda v: R.solve(CANT3, N=10, length_mode="penalty", penalty=(v, 0.5)), r"penalty\[0\] \(alpha\) must be finite"),
     (lambda v: R.solve(CANT3, N=10, length_mode="penalty", penalty=(1.0, v)), r"penalty\[1\] \(beta\) must be finite"),
     (lambda v: R.solve(CANT3, N=v), r"N must be an integer"),
-    (lambda v: R.solve(CANT3, N=2, initial=np.array([[0, 0, 0], [0.5, v, 0], [1, 0, 0]])), r"initial must be .* finite"),
-    (lambda v: R.solve(CANT3, N=4, initial=lambda s: np.column_stack([s, np.full_like(s, v), s])), r"initial guess produced non-finite"),
+    (lambda v: R.solve(CANT3, N=2, initial=np.array([[0, 0, 0], [0.5, v, 0], [1, 0, 0]])),
+     r"initial must be .* finite"),
+    (lambda v: R.solve(CANT3, N=4, initial=lambda s: np.column_stack([s, np.full_like(s, v), s])),
+     r"initial guess produced non-finite"),
 ])
 def test_non_finite_input_is_value_error(make, match, bad):
     with pytest.raises(ValueError, match=match):
@@ -547,7 +549,8 @@ def test_unresisted_load_along_slide_never_succeeds():
 
 
 @pytest.mark.parametrize("make,match", [
-    (lambda: R.Scene(ROD, R.Clamp(), R.Clamp(position=(0.6, 0.9, 0))), r"infeasible scene: the supports are 1\.08167 apart"),
+    (lambda: R.Scene(ROD, R.Clamp(), R.Clamp(position=(0.6, 0.9, 0))),
+     r"infeasible scene: the supports are 1\.08167 apart"),
     (lambda: R.Scene(ROD, R.Clamp(), R.Pin(position=(0, 0, 1.0 + 1e-9))), r"infeasible scene"),
     (lambda: R.Scene(R.Rod(length=2e-3), R.Pin(), R.Pin(position=(0, 3e-3, 0))), r"infeasible scene"),
     (lambda: R.Clamp(tangent=(0, 1, 0), normal=(0, -2, 0)), r"Clamp\.normal must be perpendicular"),

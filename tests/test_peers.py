@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt import _peers
+from rodopt.references import peers as _peers
 
 TIP = np.array([0.839358279175, -0.493457480397])  # α = 2, elliptic integrals
 

@@ -9,9 +9,9 @@ import pytest
 
 import rodopt as R
 from rodopt.cli import main
-from rodopt.convergence import ConvergenceTable, convergence_table
-from rodopt.plotting import plot_branch, plot_convergence, plot_result, plot_speed_vs_error
-from rodopt.problems import load_problem
+from rodopt.problems.convergence import ConvergenceTable, convergence_table
+from rodopt.problems.registry import load_problem
+from rodopt.report.plotting import plot_branch, plot_convergence, plot_result, plot_speed_vs_error
 
 
 def assert_image_not_blank(path):
@@ -196,11 +196,11 @@ def test_failed_write_keeps_the_old_file(cantilever, tmp_path, monkeypatch):
 
 
 def test_import_is_lazy_and_pyplot_untouched(tmp_path):
-    code = ("import sys, rodopt, rodopt.plotting\n"
+    code = ("import sys, rodopt, rodopt.report.plotting\n"
             "assert 'matplotlib' not in sys.modules, 'solving must not import matplotlib'\n"
-            "from rodopt.problems import load_problem\n"
+            "from rodopt.problems.registry import load_problem\n"
             "p = load_problem('cantilever-tip-load')\n"
-            f"rodopt.plotting.plot_result(p.solve(20), p, {str(tmp_path / 'x.png')!r})\n"
+            f"rodopt.report.plotting.plot_result(p.solve(20), p, {str(tmp_path / 'x.png')!r})\n"
             "assert 'matplotlib.pyplot' not in sys.modules\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr

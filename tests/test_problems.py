@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt.convergence import convergence_table
-from rodopt.problems import load_problem, problem_names
+from rodopt.problems.convergence import convergence_table
+from rodopt.problems.registry import load_problem, problem_names
 
 ROUNDOFF = 1e-10
 

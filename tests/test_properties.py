@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import rodopt as R
-from rodopt.assemble import FEASIBILITY_TOL
+from rodopt.nlp.assemble import FEASIBILITY_TOL
 
 SOLVE_SECONDS = 20.0  # wall-time bound per solve (measured ≤ 0.3 s for these sizes)
 

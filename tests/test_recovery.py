@@ -36,9 +36,9 @@ import pytest
 from numpy.polynomial import Chebyshev
 from scipy.optimize import brentq
 
-from rodopt import geometry as geo
-from rodopt.energy import discrete_energy
-from rodopt.spline import FramedSpline
+from rodopt.discrete import geometry as geo
+from rodopt.discrete.energy import discrete_energy
+from rodopt.discrete.spline import FramedSpline
 
 NS = (16, 32, 64, 128)
 EPS = np.finfo(float).eps

@@ -197,7 +197,7 @@ def test_cantilever_end_moment_ring_and_bvp():
     assert_allclose(ring.energy, -2 * math.pi**2, rtol=1e-15)
     for m in (0.0, 1.3, -2.0, math.pi):
         el = ref.cantilever_end_moment(m, L=1.5, B=2.0)
-        bv = ref.solve_planar_bvp(ref.Clamp(), ref.FreeEnd(moment=el.moment[2]), 1.5, 2.0,
+        bv = ref.solve_planar_bvp(ref.ClampedEnd(), ref.FreeEnd(moment=el.moment[2]), 1.5, 2.0,
                                   theta_guess=lambda s: 0.5 * m * s)
         assert_same(el, bv)
         assert_planar_equilibrium(el, tip_moment=el.moment[2])
@@ -318,8 +318,8 @@ def shoot_like(sol, digits=3):
     """Independent shooting, seeded with the bvp start values rounded to `digits` digits."""
     z = [sol.B * sol.curvature([0.0])[0], *sol.internal_force([0.0])[0, :2]]
     z = [float(f"{v:.{digits}g}") for v in z]
-    start = ref.Clamp((0.0, 0.0), float(sol.angle([0.0])[0]))
-    end = ref.Clamp(tuple(sol.tip[:2]), sol.tip_angle)
+    start = ref.ClampedEnd((0.0, 0.0), float(sol.angle([0.0])[0]))
+    end = ref.ClampedEnd(tuple(sol.tip[:2]), sol.tip_angle)
     return ref.shoot_planar(start, end, z, sol.L, sol.B)
 
 
@@ -477,7 +477,7 @@ def test_michell_ring_energy_equilibrium_and_threshold():
     (lambda: ref.greenhill(1.0, C=0.0), "C must"),
     (lambda: ref.helix(-0.1, 0.2), "radius"),
     (lambda: ref.michell_ring(float("nan")), "twist_turns"),
-    (lambda: ref.Clamp((0.0, 0.0, 0.0)), "Clamp.position"),
+    (lambda: ref.ClampedEnd((0.0, 0.0, 0.0)), "ClampedEnd.position"),
     (lambda: ref.cantilever_tip_load(1.0).shape([1.5]), r"s must lie in \[0, L\]"),
 ])
 def test_bad_parameters_raise_value_error(call, match):
@@ -487,5 +487,5 @@ def test_bad_parameters_raise_value_error(call, match):
 
 def test_failed_bvp_raises():
     with pytest.raises(RuntimeError, match="solve_bvp did not converge"):
-        ref.solve_planar_bvp(ref.Clamp(), ref.Clamp((0.999999, 0.0), 20 * math.pi),
+        ref.solve_planar_bvp(ref.ClampedEnd(), ref.ClampedEnd((0.999999, 0.0), 20 * math.pi),
                              max_nodes=300)

@@ -91,7 +91,8 @@ def test_richardson_takes_a_user_guess():
     default = R.solve(scene, 16, richardson=2)
     s_nodes = np.linspace(0.0, scene.rod.length, 17)
     mirror = default.positions * [1, -1, 1]
-    guess = lambda s: np.column_stack([np.interp(s, s_nodes, mirror[:, k]) for k in range(3)])
+    def guess(s):
+        return np.column_stack([np.interp(s, s_nodes, mirror[:, k]) for k in range(3)])
     res = R.solve(scene, 16, richardson=2, initial=guess)
     assert default.success and res.success
     assert np.max(np.abs(default.positions[:, 1])) > 0.1

@@ -1,5 +1,5 @@
 """Every rodopt status, forced end to end where a scene or an IPOPT option can force it,
-and IPOPT's return strings through ``rodopt.status.from_ipopt`` (issue 5).
+and IPOPT's return strings through ``rodopt.nlp.status.from_ipopt`` (issue 5).
 
 ``interrupted`` cannot be forced through ``solve``: Ctrl-C during IPOPT propagates as
 ``KeyboardInterrupt`` by design (``solve`` re-raises it; ``continuation`` turns it into a
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt import status as S
-from rodopt.assemble import FEASIBILITY_TOL
+from rodopt.nlp import status as S
+from rodopt.nlp.assemble import FEASIBILITY_TOL
 
 ROD = R.Rod()
 CANT = R.Scene(ROD, R.Clamp(), R.Free(force=(0, -2, 0)))
@@ -55,6 +55,7 @@ ADVICE = {
     "interrupted": "interrupted",
     "time_limit": "max_wall_time",
     "error": "internal error",
+    "mixed_branches": "different equilibria",
 }
 
 
@@ -71,7 +72,8 @@ def test_from_ipopt_maps_every_return_string(ipopt, name):
 
 def test_every_status_has_advice_and_a_mapping_test():
     assert set(ADVICE) == set(R.STATUSES)
-    assert set(IPOPT_STRINGS.values()) == set(R.STATUSES)
+    # mixed_branches is decided by rodopt (Richardson levels on two branches), never by IPOPT
+    assert set(IPOPT_STRINGS.values()) == set(R.STATUSES) - {"mixed_branches"}
     for name in R.STATUSES:
         st = S.make(name, "why")
         assert st.name == name and st.message.endswith("(why)") and ADVICE[name] in st.message
@@ -86,7 +88,20 @@ def hairpin_guess():
     return np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
 
+def branch_factor_zero():
+    """Richardson with a zero branch tolerance: any difference between the levels counts
+    as two branches, so the result must be ``mixed_branches``."""
+    from rodopt.nlp import richardson
+    old = richardson.BRANCH_FACTOR
+    richardson.BRANCH_FACTOR = 0.0
+    try:
+        return R.solve(CANT, N=20, richardson=2)
+    finally:
+        richardson.BRANCH_FACTOR = old
+
+
 FORCED = {
+    "mixed_branches": branch_factor_zero,
     "converged": lambda: R.solve(CANT, N=20),
     "inaccurate": lambda: R.solve(CANT, N=50, ipopt={"tol": 1e-30, "acceptable_iter": 1,
                                                      "acceptable_tol": 1e30}),
@@ -111,7 +126,7 @@ IPOPT_OF = {"converged": "Solve_Succeeded", "inaccurate": "Solved_To_Acceptable_
             "max_iter": "Maximum_Iterations_Exceeded", "infeasible": "Infeasible_Problem_Detected",
             "diverged": "Diverging_Iterates", "failed": "Search_Direction_Becomes_Too_Small",
             "invalid_number": "Invalid_Number_Detected", "time_limit": "Maximum_WallTime_Exceeded",
-            "error": "Invalid_Option"}
+            "error": "Invalid_Option", "mixed_branches": "Solve_Succeeded"}
 
 
 def test_every_status_but_interrupted_is_forced():
@@ -125,10 +140,10 @@ def test_forced_status(name):
     assert res.success == (name == "converged")
     assert ADVICE[name] in res.message and f"[IPOPT: {IPOPT_OF[name]}]" in res.message
     if res.success:
-        assert np.all(np.isfinite(res.positions)) and res.stats.constraint_violation <= FEASIBILITY_TOL
+        assert np.all(np.isfinite(res.positions)) and res.stats.max_violation <= FEASIBILITY_TOL
         assert res.stability.verdict == "stable"
     else:
-        assert res.stability.verdict == f"unknown ({name})"
+        assert res.stability.verdict == "unknown" and res.stability.reason == name
         # a failure carries either the finite last iterate or NaN everywhere, never a mix
         X = res.positions
         assert np.all(np.isfinite(X)) or np.all(np.isnan(X))
@@ -147,7 +162,7 @@ def test_converged_with_violated_constraints_is_inaccurate():
                                         "compl_inf_tol": 1.0})
     assert res.stats.ipopt_status == "Solve_Succeeded"
     assert not res.success and res.status == "inaccurate"
-    assert res.stats.constraint_violation > FEASIBILITY_TOL
+    assert res.stats.max_violation > FEASIBILITY_TOL
     assert f"> {FEASIBILITY_TOL:g}" in res.message
     # the independent check agrees: the end misses its clamp by more than the tolerance
     miss = np.linalg.norm(res.tip - np.asarray(CLAMPED.end.position))

@@ -10,13 +10,13 @@ Planar (xy-plane, tangent angle from +x, start clamp at the origin along +x):
 :func:`cantilever_tip_load`, :func:`cantilever_end_moment`, :func:`heavy_cantilever`,
 :func:`euler_pinned`, :func:`euler_clamped`, :func:`euler_critical_load`,
 :func:`planar_elastica`, :func:`clamped_s_curve`, :func:`clamped_loop`; generic
-:func:`solve_planar_bvp` / :func:`shoot_planar` with :class:`Clamp`, :class:`Pin`,
+:func:`solve_planar_bvp` / :func:`shoot_planar` with :class:`ClampedEnd`, :class:`PinnedEnd`,
 :class:`FreeEnd`. Spatial: :func:`greenhill`, :func:`helix`, :func:`michell_ring`.
 """
 
 from ._elliptic import complete_e, complete_k, ellip_d, ellip_e, ellip_f, jacobi_amplitude
 from ._results import PlanarSolution, SpatialSolution
-from .bvp import Clamp, FreeEnd, Pin, shoot_planar, solve_planar_bvp
+from .bvp import ClampedEnd, FreeEnd, PinnedEnd, shoot_planar, solve_planar_bvp
 from .cantilever import (
     EndMomentCantilever,
     HeavyCantilever,
@@ -38,13 +38,13 @@ from .twisted import (
 )
 
 __all__ = [
-    "Clamp",
+    "ClampedEnd",
     "EndMomentCantilever",
     "EulerStrut",
     "FreeEnd",
     "HeavyCantilever",
     "HelixRod",
-    "Pin",
+    "PinnedEnd",
     "PlanarSolution",
     "SpatialSolution",
     "TipLoadCantilever",

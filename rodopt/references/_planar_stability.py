@@ -14,13 +14,8 @@ modes that satisfy the angle conditions exactly.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from scipy.linalg import eigh, null_space
-
-if TYPE_CHECKING:
-    from ._results import PlanarSolution
 
 
 def _modes(start_fixed: bool, end_fixed: bool, n: int,
@@ -34,8 +29,10 @@ def _modes(start_fixed: bool, end_fixed: bool, n: int,
     return np.cos(k * x), -k * np.sin(k * x)
 
 
-def smallest_eigenvalue(sol: PlanarSolution, n_modes: int = 48) -> float:
-    """Smallest eigenvalue [N] of ``Q`` relative to ``int eta^2 ds`` (see module doc)."""
+def smallest_eigenvalue(sol, n_modes: int = 48) -> float:
+    """Smallest eigenvalue [N] of ``Q`` relative to ``int eta^2 ds`` (see module doc) of
+    ``sol``, a ``PlanarSolution`` (its supports, ``L``, ``B``, ``angle`` and
+    ``internal_force``)."""
     if int(n_modes) < 4:
         raise ValueError(f"n_modes must be an integer >= 4, got {n_modes!r}")
     n_modes = int(n_modes)

@@ -10,8 +10,8 @@ per length:
     n' = -q,
 
 with the bending energy ``int m^2 / 2B`` and ``int u ds`` (the work of ``q``) by
-quadrature, all in units of ``L`` and ``B``. Each end is a :class:`Clamp`
-(position and angle), a :class:`Pin` (position, zero moment) or, at ``s = L``, a
+quadrature, all in units of ``L`` and ``B``. Each end is a :class:`ClampedEnd`
+(position and angle), a :class:`PinnedEnd` (position, zero moment) or, at ``s = L``, a
 :class:`FreeEnd` (dead force and moment). The constant (or, with ``q``, linear) internal
 force ``n(s) = n(0) - q s`` enters through its two unknown start values, solve_bvp
 parameters.
@@ -34,7 +34,7 @@ from scipy.optimize import root
 
 from ._results import Array, PlanarSolution, check_finite, check_positive, frozen, make_reactions
 
-__all__ = ["Clamp", "FreeEnd", "Pin", "shoot_planar", "solve_planar_bvp"]
+__all__ = ["ClampedEnd", "FreeEnd", "PinnedEnd", "shoot_planar", "solve_planar_bvp"]
 
 SOURCE = "Kirchhoff equations, planar (Audoly & Pomeau 2010, ch. 3); scipy solve_bvp / shooting"
 
@@ -47,25 +47,25 @@ def _pair(name: str, v: ArrayLike) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class Clamp:
+class ClampedEnd:
     """Clamped end: position (x, y) [m] and tangent angle [rad] (continuous, not mod 2 pi)."""
 
     position: tuple[float, float] = (0.0, 0.0)
     angle: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _pair("Clamp.position", self.position))
-        object.__setattr__(self, "angle", check_finite("Clamp.angle", self.angle))
+        object.__setattr__(self, "position", _pair("ClampedEnd.position", self.position))
+        object.__setattr__(self, "angle", check_finite("ClampedEnd.angle", self.angle))
 
 
 @dataclass(frozen=True)
-class Pin:
+class PinnedEnd:
     """Pinned end: position (x, y) [m], free rotation (zero moment)."""
 
     position: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _pair("Pin.position", self.position))
+        object.__setattr__(self, "position", _pair("PinnedEnd.position", self.position))
 
 
 @dataclass(frozen=True)
@@ -80,8 +80,8 @@ class FreeEnd:
         object.__setattr__(self, "moment", check_finite("FreeEnd.moment", self.moment))
 
 
-Support = Clamp | Pin | FreeEnd
-_KIND = {Clamp: "clamp", Pin: "pin", FreeEnd: "free"}
+Support = ClampedEnd | PinnedEnd | FreeEnd
+_KIND = {ClampedEnd: "clamp", PinnedEnd: "pin", FreeEnd: "free"}
 
 
 class _Problem:
@@ -92,10 +92,10 @@ class _Problem:
     """
 
     def __init__(self, start: Support, end: Support, L: float, B: float, q: ArrayLike):
-        if not isinstance(start, (Clamp, Pin)):
-            raise ValueError(f"start must be a Clamp or a Pin, got {start!r}")
-        if not isinstance(end, (Clamp, Pin, FreeEnd)):
-            raise ValueError(f"end must be a Clamp, a Pin or a FreeEnd, got {end!r}")
+        if not isinstance(start, (ClampedEnd, PinnedEnd)):
+            raise ValueError(f"start must be a ClampedEnd or a PinnedEnd, got {start!r}")
+        if not isinstance(end, (ClampedEnd, PinnedEnd, FreeEnd)):
+            raise ValueError(f"end must be a ClampedEnd, a PinnedEnd or a FreeEnd, got {end!r}")
         self.L, self.B = check_positive("L", L), check_positive("B", B)
         self.start, self.end = start, end
         self.q = np.array(_pair("q", q)) * L**3 / B
@@ -130,17 +130,17 @@ class _Problem:
     def _end_rows(self) -> list[int]:
         if isinstance(self.end, FreeEnd):
             return [3]
-        return [0, 1, 2 if isinstance(self.end, Clamp) else 3]
+        return [0, 1, 2 if isinstance(self.end, ClampedEnd) else 3]
 
     def start_residual(self, ya: Array) -> list[float]:
-        last = ya[2] - self.start.angle if isinstance(self.start, Clamp) else ya[3]
+        last = ya[2] - self.start.angle if isinstance(self.start, ClampedEnd) else ya[3]
         return [ya[0] - self.p0[0], ya[1] - self.p0[1], last]
 
     def end_residual(self, yb: Array, p: Array) -> list[float]:
         if isinstance(self.end, FreeEnd):
             nx, ny = self.force(1.0, p)
             return [yb[3] - self.m_end, nx - self.f_end[0], ny - self.f_end[1]]
-        last = yb[2] - self.end.angle if isinstance(self.end, Clamp) else yb[3]
+        last = yb[2] - self.end.angle if isinstance(self.end, ClampedEnd) else yb[3]
         return [yb[0] - self.pL[0], yb[1] - self.pL[1], last]
 
     def bc(self, ya: Array, yb: Array, p: Array) -> Array:
@@ -149,7 +149,7 @@ class _Problem:
     def bc_jac(self, ya: Array, yb: Array, p: Array) -> tuple[Array, Array, Array]:
         Ja, Jb, Jp = np.zeros((6, 4)), np.zeros((6, 4)), np.zeros((6, 2))
         Ja[0, 0] = Ja[1, 1] = 1.0
-        Ja[2, 2 if isinstance(self.start, Clamp) else 3] = 1.0
+        Ja[2, 2 if isinstance(self.start, ClampedEnd) else 3] = 1.0
         for i, j in enumerate(self._end_rows()):
             Jb[3 + i, j] = 1.0
         if isinstance(self.end, FreeEnd):
@@ -158,7 +158,7 @@ class _Problem:
 
     def initial_state(self, z: Array) -> Array:
         """Augmented start state from the unknowns ``z = (m0 or theta0, n_x0, n_y0)``."""
-        th, m0 = (self.start.angle, z[0]) if isinstance(self.start, Clamp) else (z[0], 0.0)
+        th, m0 = (self.start.angle, z[0]) if isinstance(self.start, ClampedEnd) else (z[0], 0.0)
         return np.array([self.p0[0], self.p0[1], th, m0, 0.0, 0.0, 0.0])
 
     def build(self, y_of_s: Callable[[Array], Array], p: Array, integrals: Array,
@@ -222,9 +222,9 @@ def solve_planar_bvp(
 
     Parameters
     ----------
-    start : Clamp or Pin
+    start : ClampedEnd or PinnedEnd
         Support at ``s = 0``.
-    end : Clamp, Pin or FreeEnd
+    end : ClampedEnd, PinnedEnd or FreeEnd
         Support or load at ``s = L``.
     L, B : float
         Length [m] and bending stiffness [N m^2].
@@ -258,8 +258,8 @@ def solve_planar_bvp(
         raise ValueError(f"max_nodes must be an integer >= 10, got {max_nodes!r}")
     s = np.linspace(0.0, 1.0, 201)
     if theta_guess is None:
-        a = start.angle if isinstance(start, Clamp) else 0.0
-        b = end.angle if isinstance(end, Clamp) else a
+        a = start.angle if isinstance(start, ClampedEnd) else 0.0
+        b = end.angle if isinstance(end, ClampedEnd) else a
         theta = a + (b - a) * s
     else:
         theta = np.asarray(theta_guess(s * prob.L), dtype=float)
@@ -316,7 +316,7 @@ def shoot_planar(
     z0 = np.asarray(unknowns, dtype=float).ravel()
     if z0.shape != (3,) or not np.all(np.isfinite(z0)):
         raise ValueError(f"unknowns must be 3 finite start values, got {unknowns!r}")
-    z0 = z0 * np.array([1.0 if isinstance(start, Pin) else L / B, L**2 / B, L**2 / B])
+    z0 = z0 * np.array([1.0 if isinstance(start, PinnedEnd) else L / B, L**2 / B, L**2 / B])
 
     def integrate(z: Array, dense: bool = False):
         return solve_ivp(prob.ivp_rhs, (0.0, 1.0), prob.initial_state(z), method="DOP853",

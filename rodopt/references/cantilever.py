@@ -24,7 +24,7 @@ from ._results import (
     make_reactions,
     planar_fields,
 )
-from .bvp import Clamp, FreeEnd, shoot_planar, solve_planar_bvp
+from .bvp import ClampedEnd, FreeEnd, shoot_planar, solve_planar_bvp
 
 __all__ = [
     "EndMomentCantilever",
@@ -168,7 +168,7 @@ def _tip_load_bvp(alpha: float, angle: float, F: Array, L: float, B: float) -> P
     # quadratic shape theta = theta_L (2 s/L - s^2/L^2) with that trend.
     beta = (angle + math.pi) % (2.0 * math.pi) - math.pi
     theta_tip = beta * (1.0 - math.exp(-alpha / 4.0))
-    return solve_planar_bvp(Clamp(), FreeEnd(force=F), L, B, force_guess=F,
+    return solve_planar_bvp(ClampedEnd(), FreeEnd(force=F), L, B, force_guess=F,
                             theta_guess=lambda s: theta_tip * (2.0 * s / L - (s / L) ** 2))
 
 
@@ -289,10 +289,10 @@ def heavy_cantilever(
     if method == "solve_bvp":
         beta = (angle + math.pi) % (2.0 * math.pi) - math.pi
         theta_tip = beta * (1.0 - math.exp(-w / 8.0))
-        sol = solve_planar_bvp(Clamp(), FreeEnd(), L, B, q=q, force_guess=q * L,
+        sol = solve_planar_bvp(ClampedEnd(), FreeEnd(), L, B, q=q, force_guess=q * L,
                                theta_guess=lambda s: theta_tip * (1.0 - (1.0 - s / L) ** 3))
     elif method == "shooting":
-        sol = shoot_planar(Clamp(), FreeEnd(), (_heavy_start_moment(q, L, B), *(q * L)), L, B, q=q)
+        sol = shoot_planar(ClampedEnd(), FreeEnd(), (_heavy_start_moment(q, L, B), *(q * L)), L, B, q=q)
     else:
         raise ValueError(f"method must be 'solve_bvp' or 'shooting', got {method!r}")
     return HeavyCantilever(**planar_fields(sol), w=w, distributed_load=frozen([q[0], q[1], 0.0]),

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._results import Array, PlanarSolution, check_finite, check_positive
-from .bvp import Clamp, shoot_planar, solve_planar_bvp
+from .bvp import ClampedEnd, shoot_planar, solve_planar_bvp
 
 __all__ = ["clamped_loop", "clamped_s_curve", "planar_elastica"]
 
@@ -82,7 +82,7 @@ def planar_elastica(
         raise ValueError(f"end_position must lie within distance L = {L} of the origin, "
                          f"got distance {np.hypot(*end)}")
     theta = guess if callable(guess) else _named_guess(guess, end, a, b, L)
-    start, stop = Clamp((0.0, 0.0), a), Clamp(tuple(end), b)
+    start, stop = ClampedEnd((0.0, 0.0), a), ClampedEnd(tuple(end), b)
     if method == "solve_bvp":
         sol = solve_planar_bvp(start, stop, L, B, theta_guess=theta, force_guess=force_guess)
     elif method == "shooting":

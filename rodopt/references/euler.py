@@ -31,7 +31,7 @@ from ._results import (
     make_reactions,
     planar_fields,
 )
-from .bvp import Clamp, Pin, solve_planar_bvp
+from .bvp import ClampedEnd, PinnedEnd, solve_planar_bvp
 
 __all__ = ["EulerStrut", "euler_clamped", "euler_critical_load", "euler_pinned"]
 
@@ -171,7 +171,7 @@ def _strut_bvp(delta: float, L: float, B: float, clamped: bool) -> PlanarSolutio
     steps = [delta] if delta <= 0.5 else np.linspace(0.5, delta, math.ceil((delta - 0.5) / 0.2) + 1)
     for d in steps:
         end = (L - d * L, 0.0)
-        start, stop = (Clamp(), Clamp(end, 0.0)) if clamped else (Pin(), Pin(end))
+        start, stop = (ClampedEnd(), ClampedEnd(end, 0.0)) if clamped else (PinnedEnd(), PinnedEnd(end))
         sol = solve_planar_bvp(start, stop, L, B, theta_guess=theta, force_guess=force)
         theta, force = sol.angle, sol.internal_force([0.0])[0, :2]
     return sol

@@ -69,7 +69,8 @@ class ConvergenceTable:
             lines += ["| " + " | ".join(r) + " |" for r in rows]
             return "\n".join(lines)
         w = [max(len(head[j]), *(len(r[j]) for r in rows)) for j in range(len(head))]
-        fmt = lambda r: "  ".join(c.rjust(w[j]) for j, c in enumerate(r))
+        def fmt(r):
+            return "  ".join(c.rjust(w[j]) for j, c in enumerate(r))
         return "\n".join([f"{self.problem}", fmt(head)] + [fmt(r) for r in rows])
 
 

@@ -23,10 +23,10 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from . import _peers
-from .nlp import clear_cache
-from .scene import Clamp, Free, Rod, Scene
-from .solve import solve
+from rodopt.nlp.cache import clear_cache
+from rodopt.references import peers
+from rodopt.scene import Clamp, Free, Rod, Scene
+from rodopt.solve import solve
 
 TIP = np.array([0.839358279175, -0.493457480397])  # α = 2 (elliptic integrals)
 TARGETS = (1e-6, 1e-8, 1e-10)
@@ -102,12 +102,12 @@ def cantilever_study(repeat: int = 7, quick: bool = False) -> list[dict]:
                          "iterations": res.stats.iterations, "status": res.status,
                          "error": float(np.linalg.norm(res.tip[:2] - TIP))})
     for tol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
-        sec, tip = _median(lambda: _peers.cantilever_solve_bvp(2.0, tol), repeat)
+        sec, tip = _median(lambda: peers.cantilever_solve_bvp(2.0, tol), repeat)
         rows.append({"label": "scipy solve_bvp", "N": None, "tol": tol, "seconds": sec,
                      "cold_seconds": sec, "iterations": None, "status": "converged",
                      "error": float(np.linalg.norm(tip - TIP))})
     for N in ((10, 20, 40) if quick else (10, 20, 40, 80, 160)):
-        sec, (tip, nit) = _median(lambda: _peers.cantilever_slsqp(2.0, N), max(1, repeat // 3))
+        sec, (tip, nit) = _median(lambda: peers.cantilever_slsqp(2.0, N), max(1, repeat // 3))
         rows.append({"label": "scipy SLSQP (same energy)", "N": N, "seconds": sec,
                      "cold_seconds": sec, "iterations": nit, "status": "converged",
                      "error": float(np.linalg.norm(tip - TIP))})
@@ -137,15 +137,15 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
     """Time to reach each target tip error: the cheapest rodopt variant against the
     cheapest solve_bvp tolerance, then both re-timed interleaved for the ratio."""
     out = []
-    labels = [l for l in VARIANTS]
+    labels = list(VARIANTS)
     scene = _cantilever()
     for target in TARGETS:
         peer = cheapest(rows, "scipy solve_bvp", target)
-        best_warm = min((r for l in labels if (r := cheapest(rows, l, target))), key=lambda r: r["seconds"],
+        best_warm = min((r for lab in labels if (r := cheapest(rows, lab, target))), key=lambda r: r["seconds"],
                         default=None)
-        best_cold = min((r for l in labels if (r := cheapest(rows, l, target, "cold_seconds"))),
+        best_cold = min((r for lab in labels if (r := cheapest(rows, lab, target, "cold_seconds"))),
                         key=lambda r: r["cold_seconds"], default=None)
-        best_loaded = min((r for l in labels if (r := cheapest(rows, l, target, "cold_loaded_seconds"))),
+        best_loaded = min((r for lab in labels if (r := cheapest(rows, lab, target, "cold_loaded_seconds"))),
                           key=lambda r: r["cold_loaded_seconds"], default=None)
         ratio = None
         if peer and best_warm:
@@ -153,7 +153,7 @@ def target_table(rows: list[dict], repeat: int = 15) -> list[dict]:
             solve(scene, N, **opts)  # make sure the NLP is built
             ipopt_s = []
             a, b = _interleaved(lambda: ipopt_s.append(solve(scene, N, **opts).stats.solve_seconds),
-                                lambda: _peers.cantilever_solve_bvp(2.0, peer["tol"]), repeat)
+                                lambda: peers.cantilever_solve_bvp(2.0, peer["tol"]), repeat)
             # the IPOPT call alone (inside solve): the floor under any rodopt overhead
             ratio = {"rodopt": a, "solve_bvp": b, "ratio": a / b, "ipopt": statistics.median(ipopt_s)}
         out.append({"target": target, "peer": peer, "warm": best_warm, "cold": best_cold,
@@ -188,9 +188,9 @@ def scaling_study(Ns=(1000, 10000, 100000), quick: bool = False) -> list[dict]:
 def helix_study(repeat: int = 5, quick: bool = False) -> list[dict]:
     """The 3D twisted case against the peer a user would write: the named ``helix``
     (framed model, both ends clamped) by rodopt, plain and Richardson, and by
-    ``solve_bvp`` on the Kirchhoff equations (``_peers.kirchhoff_solve_bvp``); warm
+    ``solve_bvp`` on the Kirchhoff equations (``peers.kirchhoff_solve_bvp``); warm
     times, shape error and the error of the clamp force against the closed form."""
-    from .problems import load_problem
+    from rodopt.problems.registry import load_problem
     prob = load_problem("helix")
     ref, rod = prob.reference, prob.scene.rod
     n_ref = -np.asarray(ref.reactions["start"]["force"])  # internal force n(0)
@@ -205,8 +205,8 @@ def helix_study(repeat: int = 5, quick: bool = False) -> list[dict]:
                      "status": res.status, "shape_error": c.shape_error,
                      "force_error": c.reaction_errors["start.force"]})
     for tol in ((1e-4, 1e-6) if quick else (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)):
-        _peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting, rod.length, tol)  # warm-up
-        sec, out = _median(lambda: _peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting,
+        peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting, rod.length, tol)  # warm-up
+        sec, out = _median(lambda: peers.kirchhoff_solve_bvp(ref, rod.bending, rod.twisting,
                                                               rod.length, tol), repeat)
         rows.append({"label": "scipy solve_bvp, Kirchhoff equations", "N": None, "tol": tol,
                      "seconds": sec, "iterations": None,
@@ -227,8 +227,8 @@ PROBLEM_VARIANTS = {
 def problems_study(quick: bool = False) -> list[dict]:
     """Per named problem and variant: build, solve, iterations and errors over N, and
     the fitted orders."""
-    from .convergence import fitted_order
-    from .problems import load_problem, problem_names
+    from rodopt.problems.convergence import fitted_order
+    from rodopt.problems.registry import load_problem, problem_names
     out = []
     for name in problem_names():
         prob = load_problem(name)
@@ -331,7 +331,7 @@ def render(data: dict) -> str:
           "`scipy.integrate.solve_bvp` with 13 states (position, unit quaternion of the "
           "material frame, internal force and moment), the clamps as 13 boundary conditions, "
           "started from the reference positions *and frames* with zero force and moment "
-          "(`rodopt._peers.kirchhoff_solve_bvp`). rodopt solves the named `helix` problem "
+          "(`rodopt.peers.kirchhoff_solve_bvp`). rodopt solves the named `helix` problem "
           "(framed model) from the reference positions only. Warm times (rodopt's NLP "
           "built), medians; errors against the closed form (shape: max node distance; "
           "force: the clamp force).", "",
@@ -379,7 +379,7 @@ def render(data: dict) -> str:
 
 def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True) -> dict:
     """Run the whole study and write the report, JSON and plot into ``out``."""
-    from ._atomic import atomic_write_text
+    from .atomic import atomic_write_text
     out.mkdir(parents=True, exist_ok=True)
     steps = [("cantilever", "cantilever variants and peers", lambda: cantilever_study(repeat, quick)),
              ("scaling", "scaling to N = 10⁵", lambda: scaling_study(quick=quick)),
@@ -435,7 +435,7 @@ def _repository_benchmarks(out: Path, progress: bool) -> None:
     PyElastica when it is installed), so that ``rodopt study`` regenerates everything.
     Skipped, with a note, outside a source checkout."""
     import subprocess
-    bench = Path(__file__).resolve().parent.parent / "benchmarks"
+    bench = Path(__file__).resolve().parents[2] / "benchmarks"
     if not bench.is_dir():
         if progress:
             sys.stderr.write("benchmarks/ not found (not a source checkout): hard cases skipped\n")

@@ -101,3 +101,12 @@ class FramedSpline:
     def twist_integral(self) -> float:
         """Exact ``∫_0^L |z'|² dt = λ Σ (φ_{i+1} − φ_i)² / T_i``."""
         return float(self.lam * np.sum(np.diff(self.phi) ** 2 / self._T))
+
+
+def framed_spline(X: np.ndarray, frames: np.ndarray, length: float) -> FramedSpline:
+    """The framed spline of nodes ``X`` (N+1, 3) with material frames ``frames``
+    (N, 3, 3; columns t, d2, d3): the angles are those of d2 against the Bishop frame
+    that starts at the first edge's d2, unwrapped."""
+    bish = geometry.bishop_frames(X, frames[0, :, 1])
+    phi = geometry.frame_twist(bish[:, :, 0], bish[:, :, 1], frames[:, :, 0], frames[:, :, 1])
+    return FramedSpline(X, np.unwrap(phi), length)

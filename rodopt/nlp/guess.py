@@ -14,20 +14,16 @@ from typing import Optional
 import numpy as np
 from scipy.optimize import brentq
 
-from . import geometry
-from .nlp import EdgeState
-from .scene import Clamp, Free, Ring, Scene
+from rodopt.discrete import geometry
+from rodopt.result import Result, Solution
+from rodopt.scene import Clamp, Free, Ring, Scene
+
+from .state import EdgeState
 
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
-
-
-def _perpendicular(v: np.ndarray) -> np.ndarray:
-    ref = np.array([0.0, 0.0, 1.0]) if abs(v[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    w = ref - np.dot(ref, v) * v
-    return w / np.linalg.norm(w)
 
 
 def _arc_half_angle(ratio: float) -> float:
@@ -70,9 +66,9 @@ def _default_curve(scene: Scene, N: int) -> np.ndarray:
         t0 = np.asarray(a.tangent) if isinstance(a, Clamp) else None
         n = np.cross(c, t0) if t0 is not None else np.zeros(3)
         if np.linalg.norm(n) < 1e-6:
-            n = np.array([0.0, 0.0, 1.0]) if abs(c[2]) < 0.9 else _perpendicular(c)
+            n = np.array([0.0, 0.0, 1.0]) if abs(c[2]) < 0.9 else geometry.perpendicular(c)
         n = n - np.dot(n, c) * c
-        n = _unit(n) if np.linalg.norm(n) > 1e-9 else _perpendicular(c)
+        n = _unit(n) if np.linalg.norm(n) > 1e-9 else geometry.perpendicular(c)
         w = np.cross(n, c)  # bulge to the left of the chord
         phi = _arc_half_angle(d)
         ang = phi * (1.0 - 2.0 * s)  # tangent angle against the chord
@@ -184,29 +180,36 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
     initial : None, callable, (M+1, 3) array or Result
         ``None``: the default curve; a callable ``s -> (len(s), 3)`` positions at arc
         lengths ``s`` (physical units); an array of nodes (resampled at equal arc
-        length); or a ``Result`` (its nodes and frames, resampled if N differs).
+        length); or a ``Result`` (its nodes and directors, resampled if N differs).
     """
     L = scene.rod.length
     s = np.linspace(0.0, L, N + 1)
     d2 = None
     if initial is None:
         X = _default_curve(scene, N)
+    elif isinstance(initial, Result):
+        P, F = initial.positions, initial.frames
+        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(F))):
+            raise ValueError(f"initial: the Result (status {initial.status!r}) has no finite shape "
+                             "to start from")
+        X, d2 = resampled(P, F[:, :, 1], s)
+        X = X / L
     elif callable(initial):
-        X = np.asarray(initial(s), dtype=float).reshape(N + 1, -1) / L
+        try:
+            X = np.asarray(initial(s), dtype=float).reshape(N + 1, -1) / L
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"initial: the callable must map arc lengths s (shape ({N + 1},)) to "
+                             f"positions of shape ({N + 1}, 3); it gave: {exc}") from None
     else:
-        from .result import Result
-        if isinstance(initial, Result):
-            P, F = initial.positions, initial.frames
-            if len(P) == N + 1:
-                X, d2 = P / L, F[:, :, 1].copy()
-            else:
-                X = _resample(P, s) / L
-        else:
+        try:
             P = np.asarray(initial, dtype=float)
-            if P.ndim != 2 or P.shape[1] not in (2, 3) or len(P) < 2 or not np.all(np.isfinite(P)):
-                raise ValueError(f"initial must be an (M+1, 3) array of finite node positions, "
-                                 f"a callable s -> positions, or a Result; got shape {P.shape}")
-            X = _resample(P, s) / L
+        except (TypeError, ValueError):
+            P = None
+        if P is None or P.ndim != 2 or P.shape[1] not in (2, 3) or len(P) < 2 or not np.all(np.isfinite(P)):
+            raise ValueError("initial must be an (M+1, 3) array of finite node positions, a "
+                             f"callable s -> positions, a Result or None; got {type(initial).__name__}"
+                             + ("" if P is None else f" of shape {P.shape}"))
+        X = _resample(P, s) / L
     if X.shape[1] == 2:
         X = np.column_stack([X, np.zeros(len(X))])
     if not np.all(np.isfinite(X)):
@@ -222,6 +225,35 @@ def default_states(scene: Scene, Ns: list, directors: bool) -> list:
     finest resolution, and subsampled (Richardson levels)."""
     X = _default_curve(scene, Ns[-1])
     return [state_from_curve(scene, X[:: Ns[-1] // N], None, True, directors) for N in Ns]
+
+
+def resampled(P: np.ndarray, d2: np.ndarray, s: np.ndarray) -> tuple:
+    """Nodes of the polyline ``P`` (M+1, 3) at arc lengths ``s`` (N+1,) and its
+    directors ``d2`` (M, 3) moved to the new edges (unchanged if M = N)."""
+    if len(P) == len(s):
+        return np.asarray(P, dtype=float).copy(), np.asarray(d2, dtype=float).copy()
+    X = _resample(P, s)
+    return X, resample_directors(P, d2, X)
+
+
+def resample_directors(P: np.ndarray, d2: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Directors (M, 3) of the polyline ``P`` (M+1 nodes) moved to the edges of ``X``
+    (N+1 nodes, same curve resampled, any units): interpolated along arc length between
+    the old edge midpoints, then made perpendicular to the new tangents.  Neighbouring
+    directors differ by a small angle on a resolved rod, so the winding is kept."""
+    def mids(Y):
+        seg = np.linalg.norm(np.diff(Y, axis=0), axis=1)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        return 0.5 * (cum[:-1] + cum[1:]) / cum[-1]
+    u_old, u_new = mids(np.asarray(P, dtype=float)), mids(np.asarray(X, dtype=float))
+    D = np.column_stack([np.interp(u_new, u_old, d2[:, k]) for k in range(3)])
+    t = geometry.tangents(X)
+    D -= np.sum(D * t, axis=1)[:, None] * t
+    n = np.linalg.norm(D, axis=1)
+    bad = n < 1e-9  # opposite neighbours: take any perpendicular
+    D[bad] = geometry.perpendicular(t[bad]) if bad.any() else D[bad]
+    n[bad] = 1.0
+    return D / n[:, None]
 
 
 def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -260,7 +292,7 @@ def ring_state(ring: Ring, N: int, initial=None) -> EdgeState:
     (N+1, 3) with x_N = x_0) with the twist ``turns`` spread uniformly, edge 1 untwisted."""
     L = ring.rod.length
     X0, _ = ring.polygon(N)
-    X = X0 if initial is None or hasattr(initial, "_raw") else np.asarray(initial, dtype=float)
+    X = X0 if initial is None or isinstance(initial, (Result, Solution)) else np.asarray(initial, dtype=float)
     if X.shape != (N + 1, 3):
         raise ValueError(f"initial for a Ring must have shape (N+1, 3) = ({N + 1}, 3), got {X.shape}")
     X = X / L

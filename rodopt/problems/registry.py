@@ -33,9 +33,10 @@ from typing import Any, Optional
 
 import numpy as np
 
+from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
+
 from . import _expr
 from .compare import Comparison, compare
-from .scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -61,9 +62,9 @@ def problem_dirs() -> list[Path]:
     dirs = []
     if os.environ.get("RODOPT_PROBLEMS"):
         dirs.append(Path(os.environ["RODOPT_PROBLEMS"]))
-    here = Path(__file__).resolve().parent
-    dirs.append(here.parent / "problems")  # a source checkout
-    dirs.append(here / "_problems")        # installed (pyproject maps problems/ there)
+    package = Path(__file__).resolve().parent.parent  # rodopt/
+    dirs.append(package.parent / "problems")  # a source checkout
+    dirs.append(package / "_problems")        # installed (pyproject maps problems/ there)
     return [d for d in dirs if d.is_dir()]
 
 
@@ -151,7 +152,7 @@ def _support(ev: _Eval, key: str, t) -> Any:
 
 @functools.lru_cache(maxsize=64)
 def _reference(function: str, args: tuple):
-    from . import references
+    from rodopt import references
     if function not in getattr(references, "__all__", ()):
         raise ValueError(f"unknown reference function {function!r}; known: "
                          f"{', '.join(getattr(references, '__all__', ()))}")
@@ -195,7 +196,7 @@ class Problem:
 
     def solve(self, N: Optional[int] = None, **options):
         """Solve at ``N`` edges (default from the file) with ``rodopt.solve`` options."""
-        from .solve import solve
+        from rodopt.solve import solve
         opts = dict(self.solve_options)
         opts.update(options)
         N = int(opts.pop("N", 100) if N is None else N)

@@ -17,9 +17,9 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
-from .result import Result
-from .scene import Scene
-from .solve import solve
+from rodopt.result import Result, Solution
+from rodopt.scene import Scene
+from rodopt.solve import solve
 
 
 @dataclass
@@ -61,14 +61,6 @@ class Branch:
     message: str
     seconds: float = 0.0
     folds: list = field(default_factory=list)
-
-
-class _Predicted:
-    """A stand-in initial guess carrying raw NLP variables (see ``solve(initial=...)``)."""
-
-    def __init__(self, structure, x: np.ndarray, p: np.ndarray, scene: Scene) -> None:
-        self._raw = {"structure": structure, "x": x, "p": p}
-        self.scene = scene
 
 
 def _progress(i: int, n: int, value: float, t0: float) -> None:
@@ -156,24 +148,22 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
                 _progress(target_i, len(values), v, t0)
     except KeyboardInterrupt:
         complete, message = False, f"interrupted after {len(pts)} points"
-    return _branch(pts, complete, message, time.perf_counter() - t0, stability)
+    return branch_of(pts, complete, message, time.perf_counter() - t0, stability)
 
 
 def _predict(pts, v: float):
     """Secant predictor from the last two points of the branch (same structure)."""
     (v0, r0), (v1, r1) = pts[-2], pts[-1]
-    s0, s1 = r0._raw["structure"], r1._raw["structure"]
-    if s0 != s1 or v1 == v0:
+    a, b = r0.solution, r1.solution
+    if a is None or b is None or a.structure != b.structure or v1 == v0:
         return r1
     w = (v - v1) / (v1 - v0)
-    x = r1._raw["x"] + (r1._raw["x"] - r0._raw["x"]) * w
-    p = r1._raw["p"] + (r1._raw["p"] - r0._raw["p"]) * w
-    # the predictor already extrapolates the twist: present it as a point of the
-    # predicted scene so that solve() does not spread the turns a second time
-    return _Predicted(s1, x, p, None)
+    # the predictor already extrapolates the twist: a point without a scene, so that
+    # solve() does not spread the turns a second time
+    return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w)
 
 
-def _branch(pts, complete: bool, message: str, seconds: float, stability: bool) -> Branch:
+def branch_of(pts, complete: bool, message: str, seconds: float, stability: bool) -> Branch:
     res = [r for _, r in pts]
     ver = [r.stability.verdict if stability else "not computed" for r in res]
     eig = np.array([r.stability.smallest if stability else np.nan for r in res])

@@ -16,34 +16,19 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
-from . import status as st_
-from .continuation import Branch, _branch
-from .model import flatten_parameters, scaled_parameters
-from .scene import Scene
-from .assemble import assemble
-from .solve import solve
+from rodopt.nlp import status as st_
+from rodopt.nlp.assemble import Timing, assemble
+from rodopt.nlp.stability import to_scipy
+from rodopt.nlp.structure import scene_parameters
+from rodopt.scene import Scene
+from rodopt.solve import solve
 
-
-def _kkt_functions(nlp):
-    """``(x, p, λ, dp) -> (F, ∂F/∂p·dp)`` with ``F = [∇ₓL; g]`` (built once per NLP)."""
-    if not hasattr(nlp, "_kkt"):
-        x, p, lam = nlp.x, nlp.p, nlp._lam_g_sym
-        F = ca.vertcat(ca.gradient(nlp._lagr, x), nlp.g)
-        dp = type(p).sym("dp", p.numel())
-        nlp._kkt = ca.Function("kkt_residual", [x, p, lam, dp], [F, ca.jtimes(F, p, dp)])
-    return nlp._kkt
-
-
-def _sparse(M) -> sp.csc_matrix:
-    s = M.sparsity()
-    return sp.csc_matrix((np.array(M.nonzeros()), np.array(s.row()), np.array(s.colind())),
-                         shape=M.shape)
+from .continuation import Branch, branch_of
 
 
 def arclength_continuation(make_scene: Callable[[float], Scene], start: float, stop: float,
@@ -79,17 +64,17 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
     first = solve(make_scene(start), N, initial=initial, tol=tol, **solve_options)
     if not first.success:
         raise ValueError(f"the first point did not converge ({first.status}): {first.message}")
-    nlp, st = first._raw["nlp"], first._raw["structure"]
+    nlp, st = first.solution.nlp, first.solution.structure
     if np.any(~np.isclose(nlp.lbg, nlp.ubg)) or np.any(np.isfinite(nlp.lbx)) or np.any(np.isfinite(nlp.ubx)):
         raise ValueError("arclength continuation needs an NLP with equality constraints only "
                          "(length_mode='equal')")
-    kkt = _kkt_functions(nlp)
+    kkt = nlp.kkt_functions()
     hess = nlp.lagrangian_hessian()
     n, m = nlp.n_var, nlp.n_con
     w = 1.0 / np.sqrt(n)  # arclength weight of x (so that ds is O(1) per unit change of t)
 
     def params(t):
-        return flatten_parameters(scaled_parameters(make_scene(t)))
+        return scene_parameters(make_scene(t), st)
 
     def dparams(t, h=1e-6):
         return (params(t + h) - params(t - h)) / (2 * h)
@@ -98,7 +83,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         p = params(t)
         H, J = hess(x, p, lam)
         F, Ft = kkt(x, p, lam, dparams(t))
-        K = sp.bmat([[_sparse(H), _sparse(J).T], [_sparse(J), None]], format="csc")
+        K = sp.bmat([[to_scipy(H), to_scipy(J).T], [to_scipy(J), None]], format="csc")
         return np.asarray(F).reshape(-1), K, np.asarray(Ft).reshape(-1)
 
     def tangent(x, lam, t, prev=None):
@@ -144,7 +129,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         sig = brentq(lambda q: tt(q)[0], 1e-9 * ds, ds, xtol=1e-12 * max(ds, 1.0))
         return float(tt(sig)[1])
 
-    x, lam, t = first._raw["x"], first._raw["lam_g"], float(start)
+    x, lam, t = first.solution.x, first.solution.lam_g, float(start)
     direction = 1.0 if stop >= start else -1.0
     tau = tangent(x, lam, t)
     if tau[-1] * direction < 0:
@@ -172,7 +157,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
             x, lam, t, tau = z[:n], z[n:n + m], float(z[-1]), new_tau
             scene = make_scene(t)
             res_t = assemble(scene, st, nlp, params(t), x, lam, st_.make("converged"),
-                             {"iter_count": it}, 0.0, 0.0, True, True)
+                             {"iter_count": it}, Timing(reused=True, warm=True))
             _ = res_t.stability
             pts.append((t, res_t))
             if progress:
@@ -194,6 +179,6 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         message = f"stopped after {len(pts)} points: {exc}; folds at {folds}"
     if progress:
         print()
-    branch = _branch(pts, complete, message, time.perf_counter() - t0, True)
+    branch = branch_of(pts, complete, message, time.perf_counter() - t0, True)
     branch.folds = folds
     return branch

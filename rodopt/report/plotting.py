@@ -1,5 +1,5 @@
 """Figures of equilibria, convergence tables and speed/accuracy studies (branches:
-``rodopt.branch_plot``, re-exported here).
+``rodopt.report.branch_plot``, re-exported here).
 
 matplotlib is imported inside the functions, so that solving never pays for it, and
 pyplot is never touched: every figure is a ``matplotlib.figure.Figure`` on its own Agg
@@ -13,42 +13,19 @@ follows the file suffix (``.png`` by default, ``.pdf``, ``.svg`` ...).
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from ._atomic import atomic_open
+from .branch_plot import plot_branch
+from .figure import new_figure, save_figure
 
 __all__ = ["plot_result", "plot_convergence", "plot_branch", "plot_speed_vs_error"]
 
-DPI = 120
 #: frames are drawn at about this many evenly spaced edges
 FRAME_COUNT = 12
 D2_COLOR, D3_COLOR = "tab:red", "tab:green"
 ROD_COLOR, REF_COLOR = "tab:blue", "0.25"
-
-
-def _figure(figsize=(7.0, 5.2)):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path) -> None:
-    if path is None:
-        return
-    path = Path(os.fspath(path))
-    fmt = path.suffix[1:].lower() or "png"
-    supported = fig.canvas.get_supported_filetypes()
-    if fmt not in supported:
-        raise ValueError(f"cannot write {str(path)!r}: unknown image format {fmt!r} "
-                         f"(expected one of: {', '.join(sorted(supported))})")
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, format=fmt, dpi=DPI)
 
 
 def _is_problem(obj) -> bool:
@@ -71,7 +48,7 @@ def _frame_edges(N: int, frames_every: Optional[int]) -> np.ndarray:
 
 def _support_markers(scene) -> list:
     """(end index 0 | -1, marker, label) for each end support."""
-    from .scene import Clamp, Pin
+    from rodopt.scene import Clamp, Pin
     out = []
     for idx, name in ((0, "start"), (-1, "end")):
         s = getattr(scene, name, None)
@@ -132,7 +109,7 @@ def plot_result(result, reference=None, path=None, frames_every: Optional[int] =
     cmp = None
     if reference is not None:
         ref = np.asarray(reference.shape(np.linspace(0.0, L, 400)), float)
-        from .compare import compare
+        from rodopt.problems.compare import compare
         cmp = compare(result, reference)
     pts = X if ref is None else np.vstack([X, ref])
     finite = pts[np.all(np.isfinite(pts), axis=1)]
@@ -142,7 +119,7 @@ def plot_result(result, reference=None, path=None, frames_every: Optional[int] =
     edges = _frame_edges(N, frames_every)
     M = 0.5 * (X[edges] + X[edges + 1])
 
-    fig = _figure()
+    fig = new_figure()
     if planar:
         ax = fig.add_subplot()
         _draw_planar(ax, X, ref, M, F[edges], a, N)
@@ -159,7 +136,7 @@ def plot_result(result, reference=None, path=None, frames_every: Optional[int] =
     ax.set_title("\n".join(lines), fontsize=9.5, loc="left",
                  color="k" if result.success else "firebrick")
     ax.legend(loc="best", fontsize=8, framealpha=0.85)
-    _save(fig, path)
+    save_figure(fig, path)
     return fig
 
 
@@ -237,11 +214,11 @@ def plot_convergence(table, path=None, title: Optional[str] = None):
     -------
     matplotlib.figure.Figure
     """
-    from .convergence import QUANTITIES, fitted_order
+    from rodopt.problems.convergence import QUANTITIES, fitted_order
     Ns = np.asarray(table.Ns, float)
     if Ns.size == 0:
         raise ValueError("the convergence table has no N values")
-    fig = _figure((6.4, 4.8))
+    fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot()
     firsts = []
     # hollow markers of decreasing size: series that coincide (e.g. shape and tip errors
@@ -283,7 +260,7 @@ def plot_convergence(table, path=None, title: Optional[str] = None):
     ax.set_title(title or f"{table.problem}: convergence", fontsize=10)
     ax.grid(True, which="both", lw=0.4, alpha=0.5)
     ax.legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
     return fig
 
 
@@ -319,7 +296,7 @@ def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Opt
         groups.setdefault(str(row["label"]), []).append((t, e, row.get("N")))
     if not groups:
         raise ValueError("rows is empty")
-    fig = _figure((6.4, 4.8))
+    fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot()
     markers = "osD^v<>ph*"
     drawn = 0
@@ -347,8 +324,6 @@ def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Opt
     ax.set_ylabel(ylabel)
     ax.set_title(title or "error against time", fontsize=10)
     ax.grid(True, which="both", lw=0.4, alpha=0.5)
-    _save(fig, path)
+    save_figure(fig, path)
     return fig
 
-
-from .branch_plot import plot_branch  # noqa: E402  (re-exported; it uses the helpers above)

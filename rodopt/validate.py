@@ -1,26 +1,30 @@
-"""Input checks shared by the scene dataclasses: every failure is a ``ValueError``
-that names the field and says what was expected."""
+"""Input checks shared by the scene dataclasses and the solver options: every failure is
+a ``ValueError`` that names the field and says what was expected."""
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Sequence
 
 import numpy as np
 
 
-def finite_scalar(name: str, value: float, *, positive: bool = False,
-                  nonnegative: bool = False) -> float:
-    """Return ``value`` as a float, or raise ``ValueError`` naming ``name``."""
+def finite_scalar(name: str, value: float, *, positive: bool = False) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` naming ``name``.
+
+    Only real numbers are accepted: a string (``"1.0"``) or a bool (``True``) is an
+    error, not a number.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"{name} must be a real number, got {value!r}") from None
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {v!r}")
     if positive and v <= 0.0:
         raise ValueError(f"{name} must be > 0, got {v!r}")
-    if nonnegative and v < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {v!r}")
     return v
 
 
@@ -28,12 +32,18 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
     """Return a 3-vector as a tuple of floats (normalised if ``unit``).
 
     Accepts 2-vectors for planar input (z = 0).  Raises ``ValueError`` naming ``name``
-    for a wrong length, non-finite entries, or a zero vector where a direction is needed.
+    for a wrong shape, non-numbers, non-finite entries, or a zero vector where a direction
+    is needed.
     """
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a sequence of 2 or 3 real numbers, got {value!r}")
     try:
-        a = np.asarray(value, dtype=float).reshape(-1)
+        a = np.asarray(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a sequence of 2 or 3 real numbers, got {value!r}") from None
+    if a.ndim != 1 or a.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be a flat sequence of 2 or 3 real numbers, got {value!r}")
+    a = a.astype(float)
     if a.size == 2:
         a = np.append(a, 0.0)
     if a.size != 3:
@@ -51,6 +61,13 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
 
 def choice(name: str, value: str, allowed: Sequence[str]) -> str:
     """Check that ``value`` is one of ``allowed``."""
-    if value not in allowed:
+    if not isinstance(value, str) or value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
     return value
+
+
+def flag(name: str, value) -> bool:
+    """Check that ``value`` is a bool (``"no"`` is not False)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)

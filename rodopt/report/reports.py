@@ -14,12 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_write_text
-from .arclength import arclength_continuation
-from .continuation import continuation, critical_point
-from .convergence import convergence_table, fitted_order
-from .problems import load_problem, problem_names
-from .scene import Clamp, Free, Pin, Ring, Rod, Scene
+from rodopt.analysis.arclength import arclength_continuation
+from rodopt.analysis.continuation import continuation, critical_point
+from rodopt.problems.convergence import convergence_table, fitted_order
+from rodopt.problems.registry import load_problem, problem_names
+from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene
+
+from .atomic import atomic_write_text
 
 CONVERGENCE_NS = (25, 50, 100, 200, 400)
 GREENHILL_X = 8.98681891581813  # 2 × first positive root of tan y = y
@@ -108,7 +109,8 @@ def stability_report(out: Path) -> str:
          "(Brent on the smallest reduced-Hessian eigenvalue; exact inertia count for the "
          "verdict), relative error against the published value, and the Richardson "
          "extrapolation of the two finest N.", "",
-         "| case | published | N | rodopt | rel. error | seconds | fitted order | Richardson (N, 2N) | its rel. error |",
+         "| case | published | N | rodopt | rel. error | seconds | fitted order | Richardson (N, 2N) "
+         "| its rel. error |",
          "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         for k, N in enumerate(r["Ns"]):
@@ -123,35 +125,41 @@ def stability_report(out: Path) -> str:
     # cantilever branch
     br = continuation(lambda a: Scene(Rod(), Clamp(), Free(force=(0, -a, 0))),
                       np.linspace(0.5, 20, 25), N=200)
-    plot_branch(br, out / "branch-cantilever.png", quantity="tip", parameter_label="α = PL²/B")
+    plot_branch(br, out / "branch-cantilever.png", quantity="tip",
+                parameter_label="α = PL²/B")
     figs.append(("branch-cantilever.png", "Cantilever tip load α = 0.5 … 20 (all stable)", br))
     # Euler pinned post-buckling in end-shortening
     br = continuation(lambda d: load_problem("euler-pinned", delta=d).scene,
                       np.linspace(0.02, 0.98, 25), N=200)
-    plot_branch(br, out / "branch-euler-pinned.png", quantity="reaction", parameter_label="end-shortening Δ/L")
+    plot_branch(br, out / "branch-euler-pinned.png", quantity="reaction",
+                parameter_label="end-shortening Δ/L")
     figs.append(("branch-euler-pinned.png", "Pinned strut, reaction against end-shortening Δ/L", br))
     # Greenhill: straight branch, then helical after perturbation along the critical mode
     tc = GREENHILL_X / (2 * math.pi)
     straight = continuation(_greenhill, np.linspace(0.5, 1.9, 15), N=100, warm=False)
-    plot_branch(straight, out / "branch-greenhill-straight.png", quantity="energy", parameter_label="end rotation (turns), C = B")
+    plot_branch(straight, out / "branch-greenhill-straight.png", quantity="energy",
+                parameter_label="end rotation (turns), C = B")
     figs.append(("branch-greenhill-straight.png",
                  f"Greenhill straight branch: unstable past turns = {tc:.4f}", straight))
     base = continuation(_greenhill, [1.05 * tc], N=100).results[0]
     kicked = base.positions + 0.05 * base.stability.modes[0]
     helical = continuation(_greenhill, np.linspace(1.05 * tc, 1.9, 12), N=100, initial=kicked)
-    plot_branch(helical, out / "branch-greenhill-helical.png", quantity="energy", parameter_label="end rotation (turns), C = B")
+    plot_branch(helical, out / "branch-greenhill-helical.png", quantity="energy",
+                parameter_label="end rotation (turns), C = B")
     figs.append(("branch-greenhill-helical.png",
                  "Greenhill helical branch past the threshold (perturbed along the critical mode)",
                  helical))
     # Michell: the twisted circular ring through its threshold
     ring = continuation(lambda tw: Ring(Rod(1, 1, 1), turns=tw), np.linspace(0.5, 2.5, 17), N=100,
                         warm=False)
-    plot_branch(ring, out / "branch-michell-ring.png", quantity="energy", parameter_label="total twist Tw (turns), C = B")
+    plot_branch(ring, out / "branch-michell-ring.png", quantity="energy",
+                parameter_label="total twist Tw (turns), C = B")
     figs.append(("branch-michell-ring.png",
                  "Michell ring, circular branch: unstable past Tw = √3 B/C", ring))
     # snap-through
     snap = arclength_continuation(_arch, 0.0, 1.0, N=160, ds=0.05, ds_max=0.1)
-    plot_branch(snap, out / "branch-snap-through.png", quantity="energy", parameter_label="end tangent rotation β (rad)")
+    plot_branch(snap, out / "branch-snap-through.png", quantity="energy",
+                parameter_label="end tangent rotation β (rad)")
     figs.append(("branch-snap-through.png",
                  f"Clamped arch (Δ = 0.1 L), end tangent rotated by β: fold at β = "
                  f"{math.degrees(snap.folds[0]):.5f}° (N = 160), unstable beyond", snap))

@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rodopt.validate import choice, finite_scalar
+
 from . import geometry
-from ._validate import choice, finite_scalar
 
 VARIANTS = ("sin", "tan")
 

@@ -65,6 +65,15 @@ def frame_twist(ta, da, tb, db):
     return bk.atan2(bk.dot(bk.cross(pd, db), tb), bk.dot(pd, db))
 
 
+def perpendicular(v: np.ndarray) -> np.ndarray:
+    """Unit vector(s) perpendicular to unit ``v`` ((3,) or (n, 3)): +z made perpendicular,
+    or +x where ``v`` is within ~26° of the z axis (so the projection never degenerates)."""
+    v = np.asarray(v, dtype=float)
+    ref = np.where(np.abs(v[..., 2:3]) < 0.9, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    w = ref - np.sum(ref * v, axis=-1, keepdims=True) * v
+    return w / np.linalg.norm(w, axis=-1, keepdims=True)
+
+
 def bishop_frames(X: np.ndarray, d2_first=None) -> np.ndarray:
     """Discrete Bishop frames by parallel transport from the first edge.
 
@@ -83,11 +92,11 @@ def bishop_frames(X: np.ndarray, d2_first=None) -> np.ndarray:
     """
     t = tangents(X)
     if d2_first is None:
-        ref = np.array([0.0, 0.0, 1.0]) if abs(t[0, 2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        b = perpendicular(t[0])
     else:
         ref = np.asarray(d2_first, dtype=float)
-    b = ref - np.dot(ref, t[0]) * t[0]
-    b /= np.linalg.norm(b)
+        b = ref - np.dot(ref, t[0]) * t[0]
+        b /= np.linalg.norm(b)
     # the transport from edge 1 to edge i is the product of the per-node rotations;
     # compose them as unit quaternions with a prefix scan (log₂N vectorised steps)
     Q = _prefix_product(_transport_quaternions(t))

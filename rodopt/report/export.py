@@ -26,7 +26,7 @@ from typing import Union
 
 import numpy as np
 
-from ._atomic import atomic_open
+from .atomic import atomic_open
 
 __all__ = ["node_frames", "node_arclength", "to_csv", "to_npz", "to_vtp", "write", "FORMATS"]
 
@@ -62,7 +62,7 @@ def node_frames(result) -> np.ndarray:
     their two edges (see the module docstring).  On a ``Ring`` the first and last node
     (the same point) both get the midpoint frame of the last and the first edge.
     """
-    from .scene import Ring
+    from rodopt.scene import Ring
     F = np.asarray(result.frames, float)
     N = F.shape[0]
     out = np.empty((N + 1, 3, 3))
@@ -77,7 +77,7 @@ def node_frames(result) -> np.ndarray:
 def _metadata(result) -> dict:
     from dataclasses import asdict, is_dataclass
 
-    from . import __version__
+    from rodopt import __version__
     st = result.stats
     stats = {k: v for k, v in asdict(st).items() if k != "extra"} if is_dataclass(st) else {}
     scene = result.scene

@@ -1,13 +1,13 @@
 """Figures of equilibrium branches (``plot_branch``): a quantity along a continuation,
 with the stability verdict of every point and the folds.  Shares the figure helpers of
-``rodopt.plotting`` (headless Agg figures, atomic writes)."""
+``rodopt.report.figure`` (headless Agg figures, atomic writes)."""
 from __future__ import annotations
 
 from typing import Optional
 
 import numpy as np
 
-from .plotting import _figure, _save
+from .figure import new_figure, save_figure
 
 BRANCH_QUANTITIES = ("energy", "tip", "reaction")
 
@@ -76,7 +76,7 @@ def plot_branch(branch, path=None, quantity: str = "energy", support: Optional[s
         raise ValueError("the branch has no points")
     series = _branch_series(branch, quantity, support)
     cls = [_point_class(v) for v in branch.verdict]
-    fig = _figure((6.4, 4.8))
+    fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot()
     styles = {"solid": "-", "dashed": "--", "dotted": ":"}
     used = set()
@@ -133,7 +133,7 @@ def plot_branch(branch, path=None, quantity: str = "energy", support: Optional[s
         head += f"\nincomplete: {msg}"
     ax.set_title(head, fontsize=10)
     ax.grid(True, lw=0.4, alpha=0.5)
-    _save(fig, path)
+    save_figure(fig, path)
     return fig
 
 

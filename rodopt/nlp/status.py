@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 #: rodopt statuses; only ``converged`` is a success.
 STATUSES = ("converged", "inaccurate", "max_iter", "infeasible", "diverged", "failed",
-            "invalid_number", "interrupted", "time_limit", "error")
+            "invalid_number", "interrupted", "time_limit", "error", "mixed_branches")
 
 _ADVICE = {
     "converged": "converged: the KKT conditions hold to the requested tolerance",
@@ -15,6 +15,14 @@ _ADVICE = {
     "infeasible_point": ("IPOPT reported success but the returned point violates the constraints "
                          "beyond rodopt's check (rodopt.assemble.FEASIBILITY_TOL): tighten tol or "
                          "refine N; reported as status 'inaccurate'"),
+    "not_stationary": ("IPOPT reported success but the returned point is not stationary in rodopt's "
+                       "own scaling (the residual of the equilibrium equations is not small against "
+                       "the forces acting; rodopt.nlp.assemble.STATIONARITY_RTOL): tighten tol; "
+                       "reported as status 'inaccurate'"),
+    "mixed_branches": ("the Richardson levels converged to different equilibria (their difference "
+                       "is not the O(h²) of one branch), so no extrapolation is made: solve without "
+                       "richardson, refine N, or start from a solution of the branch you want "
+                       "(initial=...), which seeds every level"),
     "max_iter": ("maximum iterations reached: raise max_iter, or solve by continuation from a "
                  "smaller load (rodopt.continuation) and pass the previous result as initial="),
     "infeasible": ("IPOPT found the constraints locally infeasible: check that the supports can be "
@@ -75,4 +83,5 @@ def make(name: str, detail: str = "", ipopt: str = "") -> Status:
     if name not in _ADVICE:
         raise ValueError(f"unknown status {name!r}")
     status = name if name in STATUSES else "inaccurate"
-    return Status(status, _ADVICE[name] + (f" ({detail})" if detail else ""), ipopt)
+    return Status(status, _ADVICE[name] + (f" ({detail})" if detail else "")
+                  + (f" [IPOPT: {ipopt}]" if ipopt else ""), ipopt)

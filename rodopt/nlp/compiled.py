@@ -10,11 +10,19 @@ loads the library (1–3 ms) instead of differentiating anything.  The symbolic 
 only rebuilt, lazily, for what needs symbols (stability, arclength continuation).
 
 The cache key covers the structure(s), the graph type, CasADi's version and a digest of
-the rodopt modules that define the NLP, so a change of any of them compiles anew.  The
-directory is ``$RODOPT_CACHE`` if set, else ``$XDG_CACHE_HOME/rodopt`` or
-``~/.cache/rodopt``; it can be deleted at any time (entries are written to a temporary
-name and renamed, so a library a running process has loaded is never changed in place).
-The C compiler is ``$CC`` (default ``cc``).
+every source file the graph is built from (``rodopt/discrete/`` and ``rodopt/nlp/``), so
+a change of any of them compiles anew.  The directory is ``$RODOPT_CACHE`` if set, else
+``$XDG_CACHE_HOME/rodopt`` or ``~/.cache/rodopt``; it can be deleted at any time
+(entries are written to a temporary name and renamed, so a library a running process has
+loaded is never changed in place).  The C compiler is ``$CC`` (default ``cc``).
+
+Security: a library in the cache is native code that rodopt loads and runs.  The
+directory is created ``0700`` and entries are written ``0600``; rodopt refuses (with a
+``ValueError``) to use a cache directory, library or metadata file that is not owned by
+the current user or that group or others may write — as ssh does with its keys.  A cache
+shared between the workers of a cluster must therefore be owned by the one user the
+workers run as, with mode ``0700`` (e.g. a per-user directory on the shared file
+system, ``RODOPT_CACHE=/shared/$USER/rodopt``); never a world-writable scratch folder.
 """
 from __future__ import annotations
 
@@ -23,24 +31,25 @@ import json
 import os
 import shlex
 import shutil
+import stat
 import subprocess
 import tempfile
 import time
+from functools import cached_property
 from pathlib import Path
 from typing import Optional
 
 import casadi as ca
 import numpy as np
 
-from .model import Structure
-from .nlp import RodNLP
-from .richardson import StackedNLP, stack_layout
+from .build import PostValues, RodNLP, pack, unpack, variable_layout
+from .ipopt import bounds_dm, solver_options
+from .stack import StackedNLP, split_levels, stack_layout
+from .structure import Structure
 
-_SOURCES = ("nlp.py", "energy.py", "geometry.py", "model.py", "compiled.py")
-_OPTS = {"print_time": False, "calc_lam_p": False, "calc_lam_x": False}
-#: RodNLP attributes that need the symbolic graph
-_SYMBOLIC = frozenset({"x", "p", "g", "f", "_lam_g_sym", "_lagr", "post", "post_flat", "theta",
-                       "end_angle", "_S"})
+_HERE = Path(__file__).resolve().parent
+#: the source folders the compiled graph is built from (all their modules are keyed)
+_SOURCE_DIRS = (_HERE, _HERE.parent / "discrete")
 
 
 def cache_dir() -> Path:
@@ -52,13 +61,42 @@ def cache_dir() -> Path:
     return Path(base) / "rodopt"
 
 
+def source_digest() -> str:
+    """Digest of every module the NLP graph is built from."""
+    h = hashlib.sha256()
+    for d in _SOURCE_DIRS:
+        for f in sorted(d.glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def _key(structures: list, graph: str) -> str:
-    here = Path(__file__).resolve().parent
     h = hashlib.sha256()
     h.update(repr((tuple(structures), graph, ca.__version__)).encode())
-    for name in _SOURCES:
-        h.update((here / name).read_bytes())
+    h.update(source_digest().encode())
     return h.hexdigest()[:24]
+
+
+def check_private(path: Path) -> None:
+    """Refuse a cache entry (or the directory) that another user could have written:
+    not owned by us, or writable by group or others."""
+    info = path.stat()
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        raise ValueError(f"jit=True: refusing {path}: it is owned by uid {info.st_uid}, not by the "
+                         f"current user ({os.getuid()}); a compiled library is code that rodopt runs "
+                         "(set RODOPT_CACHE to a directory of your own)")
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise ValueError(f"jit=True: refusing {path}: it is writable by group or others "
+                         f"(mode {stat.S_IMODE(info.st_mode):o}); a compiled library is code that "
+                         "rodopt runs (chmod go-w, or set RODOPT_CACHE to a private directory)")
+
+
+def _private_dir() -> Path:
+    out = cache_dir()
+    out.mkdir(mode=0o700, parents=True, exist_ok=True)
+    check_private(out)
+    return out
 
 
 def _level_meta(lv) -> dict:
@@ -69,8 +107,7 @@ def _level_meta(lv) -> dict:
 def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> Path:
     """Generate, compile and store the library and metadata of ``key``; returns the path
     of the library."""
-    out = cache_dir()
-    out.mkdir(parents=True, exist_ok=True)
+    out = _private_dir()
     cc = shlex.split(os.environ.get("CC", "cc")) or ["cc"]
     if shutil.which(cc[0]) is None:
         raise ValueError(f"jit=True needs a C compiler: {cc[0]!r} was not found (set CC)")
@@ -89,44 +126,60 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> 
         if run.returncode != 0:
             raise ValueError(f"jit=True: compiling the NLP with {' '.join(cc)!r} failed: "
                              f"{(run.stderr or run.stdout).strip()[-400:]}")
+        os.chmod(lib, 0o600)
         os.replace(lib, out / lib.name)  # the library first: the metadata marks completion
         meta = Path(tmp) / f"{key}.json"
         meta.write_text(json.dumps({"levels": [_level_meta(lv) for lv in levels]}))
+        os.chmod(meta, 0o600)
         os.replace(meta, out / meta.name)
     return out / f"{key}.so"
 
 
-class _Level:
-    """What rodopt needs of one resolution without its symbolic graph (``RodNLP``'s
-    numeric methods work on it); symbolic attributes build the graph on first use."""
-
-    pack = RodNLP.pack
-    unpack = RodNLP.unpack
-    post_values = RodNLP.post_values
-    lagrangian_hessian = RodNLP.lagrangian_hessian
+class NumericLevel:
+    """One resolution without its symbolic graph: what rodopt needs of a ``RodNLP`` after
+    the solve (``pack``, ``unpack``, ``post_values``, the bounds), from the library and
+    its metadata.  What needs symbols (the stability analysis, arclength continuation)
+    builds the symbolic ``RodNLP`` once, on first use (``symbolic``)."""
 
     def __init__(self, st: Structure, meta: dict, post: Optional[ca.Function], graph: str) -> None:
         self.st, self._graph = st, graph
-        self.slices, self.lbx, self.ubx = RodNLP._layout(st)
+        self.slices, self.lbx, self.ubx = variable_layout(st)
         self.n_var, self.n_con = meta["n_var"], meta["n_con"]
         self.lbg = np.array(meta["lbg"], dtype=float)
         self.ubg = np.array(meta["ubg"], dtype=float)
         self.unit_rows = slice(*meta["unit_rows"])
         self.post_sizes = meta["post_sizes"]
-        if post is not None:
-            self.post = post
+        self._post = post
 
-    def __getattr__(self, name: str):
-        # only called for attributes not set above: the symbols and the level post of a
-        # stacked library come from a symbolic RodNLP built once, on first use
-        if name not in _SYMBOLIC:
-            raise AttributeError(name)
-        if "_sym" not in self.__dict__:
-            self.__dict__["_sym"] = RodNLP(self.st, None, graph=self._graph)
-        return getattr(self.__dict__["_sym"], name)
+    @cached_property
+    def symbolic(self) -> RodNLP:
+        """The symbolic graph of this level (built on first use, without a solver)."""
+        return RodNLP(self.st, None, graph=self._graph)
+
+    @property
+    def post(self) -> ca.Function:
+        return self._post if self._post is not None else self.symbolic.post
+
+    def pack(self, s) -> np.ndarray:
+        return pack(self, s)
+
+    def unpack(self, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None):
+        return unpack(self, x, p, x0)
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> PostValues:
+        return PostValues.split(np.asarray(self.post(x, p, lam_g)).reshape(-1), self.post_sizes)
+
+    def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return self.post_values(x, p, np.zeros(self.n_con)).g
+
+    def lagrangian_hessian(self) -> ca.Function:
+        return self.symbolic.lagrangian_hessian()
+
+    def kkt_functions(self) -> ca.Function:
+        return self.symbolic.kkt_functions()
 
 
-class CompiledNLP(_Level):
+class CompiledNLP(NumericLevel):
     """A ``RodNLP`` whose solver and ``post`` come from the compiled library.
 
     Attributes
@@ -139,6 +192,11 @@ class CompiledNLP(_Level):
         The library.
     """
 
+    def __init__(self, st: Structure, meta: dict, post: ca.Function, graph: str, solver: ca.Function) -> None:
+        super().__init__(st, meta, post, graph)
+        self.solver = solver
+        self.bounds = bounds_dm(self.lbx, self.ubx, self.lbg, self.ubg)
+
 
 class CompiledStack:
     """A ``StackedNLP`` (Richardson levels in one NLP) from a compiled library."""
@@ -147,20 +205,23 @@ class CompiledStack:
         self.levels, self.solver, self.post = levels, solver, post
         stack_layout(self, levels)
 
-    post_values = StackedNLP.post_values
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
+        return split_levels(self.levels, np.asarray(self.post(x, p, lam_g)).reshape(-1))
 
 
 def _load(key: str, structures: list, ipopt: dict, graph: str):
-    out = cache_dir()
+    out = _private_dir()
     lib, meta_path = out / f"{key}.so", out / f"{key}.json"
+    for f in (lib, meta_path):
+        check_private(f)
     meta = json.loads(meta_path.read_text())["levels"]
-    solver = ca.nlpsol("rodopt", "ipopt", str(lib), {"ipopt": dict(ipopt), **_OPTS})
+    solver = ca.nlpsol("rodopt", "ipopt", str(lib), solver_options(ipopt))
     post = ca.external("post", str(lib))
     if len(structures) == 1:
-        nlp = CompiledNLP(structures[0], meta[0], post, graph)
-        nlp.solver = solver
+        nlp = CompiledNLP(structures[0], meta[0], post, graph, solver)
     else:
-        nlp = CompiledStack([_Level(st, m, None, graph) for st, m in zip(structures, meta)], solver, post)
+        nlp = CompiledStack([NumericLevel(st, m, None, graph) for st, m in zip(structures, meta)],
+                            solver, post)
     nlp.path = lib
     return nlp
 
@@ -180,14 +241,14 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
             levels = sym.levels
         _compile(key, sym.solver, sym.post, levels)
 
-    entry = [cache_dir() / f"{key}{ext}" for ext in (".so", ".json")]
+    entry = [_private_dir() / f"{key}{ext}" for ext in (".so", ".json")]
     origin = "loaded"
     if not all(f.exists() for f in entry):
         build()
         origin = "compiled"
     try:
         nlp = _load(key, structures, ipopt, graph)
-    except (RuntimeError, OSError, ValueError, KeyError):
+    except (RuntimeError, OSError, KeyError, json.JSONDecodeError):
         if origin == "compiled":
             raise
         for f in entry:  # a damaged entry (e.g. another CasADi build): compile it again

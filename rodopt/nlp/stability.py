@@ -18,12 +18,13 @@ variation and do not drift with N.  Small problems are solved densely.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from rodopt.discrete.geometry import perpendicular
+from rodopt.result import Stability, Verdict
 
 #: |λ| below this (nondimensional, B = L = 1) counts as zero: ``degenerate``
 DEGENERATE_TOL = 1e-6
@@ -31,51 +32,6 @@ DEGENERATE_TOL = 1e-6
 DENSE_LIMIT = 60
 #: more remaining constraint rows than this: no Schur complement, eigenvalues only
 SCHUR_LIMIT = 64
-
-
-@dataclass(frozen=True)
-class Stability:
-    """Stability verdict of an equilibrium.
-
-    Attributes
-    ----------
-    verdict : str
-        ``"stable"`` (no reduced eigenvalue below +tol), ``"unstable"`` (one below −tol),
-        ``"degenerate"`` (the smallest within ±tol: a bifurcation, or a symmetry), or
-        ``"unknown (<status>)"`` if the solve did not converge.
-    eigenvalues : (k,) array
-        Reduced-Hessian eigenvalues nearest zero, ascending; nondimensional (B = L = 1,
-        per unit length of the L² metric).
-    negative : int
-        Number of negative reduced eigenvalues (exact inertia count; −1 if unknown).
-    modes : (k, N+1, 3) array
-        Node displacements of the corresponding modes (max norm 1), in units of L.
-    vectors : (k, n) array
-        The modes in NLP variables.
-    method : str
-        ``"dense"``, ``"inertia+shift-invert"`` or ``"shift-invert"``.
-    """
-
-    verdict: str
-    eigenvalues: np.ndarray
-    negative: int
-    modes: np.ndarray
-    vectors: np.ndarray
-    method: str
-
-    @property
-    def stable(self) -> bool:
-        return self.verdict == "stable"
-
-    @property
-    def smallest(self) -> float:
-        return float(self.eigenvalues[0])
-
-
-def unavailable(status: str) -> Stability:
-    """The verdict of a result that is not an equilibrium (the solve did not converge)."""
-    return Stability(f"unknown ({status})", np.array([np.nan]), -1, np.zeros((0, 0, 3)),
-                     np.zeros((0, 0)), "none")
 
 
 def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
@@ -114,9 +70,7 @@ def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
                 put(idd[e], [col + 2] * 3, -T[e] / np.sqrt(2.0))
                 col += 3
         else:
-            ref = np.where(np.abs(T[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-            U = ref - np.sum(ref * T, axis=1)[:, None] * T
-            U /= np.linalg.norm(U, axis=1)[:, None]
+            U = perpendicular(T)
             W = np.cross(T, U)
             for e in range(len(T)):
                 put(it[e], [col] * 3, U[e])
@@ -131,11 +85,10 @@ def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
 def _active_rows(nlp, x: np.ndarray, p: np.ndarray, J: sp.csr_matrix) -> sp.csr_matrix:
     """Rows of the active constraints other than the unit-vector ones: equalities,
     active inequalities and active bounds."""
-    from .assemble import g_eval
     eq = np.isclose(nlp.lbg, nlp.ubg)
     active = eq.copy()
     if (~eq).any():
-        g = g_eval(nlp, x, p)
+        g = nlp.constraint_values(x, p)
         active |= (np.abs(g - nlp.lbg) < 1e-8) | (np.abs(g - nlp.ubg) < 1e-8)
     active[nlp.unit_rows] = False
     rows = [J[np.flatnonzero(active)]]
@@ -184,7 +137,7 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
 
     Parameters
     ----------
-    nlp : RodNLP
+    nlp : RodNLP or rodopt.nlp.compiled.CompiledNLP
     x, p, lam_g : arrays
         Primal point, parameters and constraint multipliers (CasADi convention
         ``L = f + lam_g·g``).
@@ -194,8 +147,8 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
         Degeneracy threshold.
     """
     H, J = nlp.lagrangian_hessian()(x, p, lam_g)
-    H = _to_scipy(H)
-    J = _to_scipy(J).tocsr()
+    H = to_scipy(H)
+    J = to_scipy(J).tocsr()
     Z = _local_basis(nlp, x)
     h = 1.0 / nlp.st.N
     H1 = (Z.T @ (0.5 * (H + H.T)) @ Z).tocsc() / h
@@ -204,6 +157,12 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
     if n1 - m1 <= DENSE_LIMIT:
         Ad = A1.toarray()
         Zr = sla.null_space(Ad) if m1 else np.eye(n1)
+        if Zr.shape[1] == 0:
+            # the constraints leave no direction to move: an isolated feasible point is a
+            # strict local minimum
+            return Stability(Verdict.STABLE, np.zeros(0), 0, np.zeros((0, nlp.st.N + 1, 3)),
+                             np.zeros((0, nlp.n_var)), "dense",
+                             reason="no free direction: the constraints fix the configuration")
         w, V = np.linalg.eigh(Zr.T @ (H1 @ Zr))
         neg = int(np.sum(w < -tol))
         kk = min(k, len(w))
@@ -225,11 +184,11 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
     w, V1 = w[order], V1[:, order]
     vecs = (Z @ V1).T
     if neg > 0 or (neg < 0 and w[0] < -tol):
-        verdict = "unstable"
+        verdict = Verdict.UNSTABLE
     elif w[0] <= tol:
-        verdict = "degenerate"
+        verdict = Verdict.DEGENERATE
     else:
-        verdict = "stable"
+        verdict = Verdict.STABLE
     return Stability(verdict, w, neg, _modes(nlp, p, x, vecs), vecs, method)
 
 
@@ -255,7 +214,7 @@ def _shift_invert(H: sp.spmatrix, A: sp.spmatrix, k: int, sigma: float = -1e-3):
     return sigma + 1.0 / nu, V
 
 
-def _to_scipy(M) -> sp.csc_matrix:
+def to_scipy(M) -> sp.csc_matrix:
     """A CasADi DM (sparse) as a scipy CSC matrix."""
     spy = M.sparsity()
     return sp.csc_matrix((np.array(M.nonzeros()), np.array(spy.row()), np.array(spy.colind())),

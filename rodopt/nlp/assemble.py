@@ -1,0 +1,248 @@
+"""From an NLP solution to the one ``Result``: rodopt's own checks, nodes, frames,
+energies and reactions in the scene's physical units.
+
+Kept lean on purpose: a warm solve of a small scene takes about a millisecond in IPOPT,
+so everything here is a handful of vectorised numpy operations after a single fused
+CasADi call (``RodNLP.post``).  The Richardson driver uses the same pieces per level
+(``level_shape``) and only combines their arrays.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from rodopt.discrete.geometry import bishop_frames
+from rodopt.result import Reaction, Result, Solution, Stability, Stats
+from rodopt.scene import Clamp, Free, Scene
+
+from . import stability as stab
+from . import status as st_
+from .state import EdgeState
+from .structure import Structure, param_slices
+
+#: constraint violation (units of L) above which a point is never reported as a success
+FEASIBILITY_TOL = 1e-7
+#: a success needs ‖∇ₓL‖∞ / h ≤ STATIONARITY_RTOL · F + 10 ε N² max(1, ‖x‖∞): the
+#: residual of the discrete equilibrium equations per unit length, against the largest
+#: force F acting (loads and reactions, units B/L²), above the round-off of evaluating
+#: it (bending gradients are angle differences over h, so round-off per unit length
+#: grows like ε|θ|/h²).  IPOPT's own ``tol`` bounds the residual per *variable*, whose
+#: scale is O(h): a loose one accepts the initial guess, which this check refuses.
+#: Bound-active components are excluded (their multipliers are IPOPT's bound
+#: multipliers, not returned).
+STATIONARITY_RTOL = 1e-4
+_FORCE_PARAMS = ("force_s", "force_e", "moment_e", "load")
+
+
+def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
+    """``(residual, force scale, round-off)``: ``‖∇ₓL‖∞ / h`` over the components off
+    their bounds, the largest load or reaction entry, and the round-off floor of the
+    residual (all nondimensional, see ``STATIONARITY_RTOL``)."""
+    N = nlp.st.N
+    free = (x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7)
+    r = float(np.max(np.abs(post.dLdx[free]), initial=0.0)) * N
+    ps = param_slices()
+    loads = max(float(np.max(np.abs(p[ps[k]]))) for k in _FORCE_PARAMS)
+    force = max(loads, float(np.max(np.abs(post.dLdp), initial=0.0)))
+    roundoff = 10.0 * np.finfo(float).eps * N * N * max(1.0, float(np.max(np.abs(x), initial=0.0)))
+    return r, force, roundoff
+
+
+def violation(nlp, x: np.ndarray, g: np.ndarray) -> float:
+    """Largest violation of the constraint rows ``g`` and of the variable bounds."""
+    viol = float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), initial=0.0))
+    return max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
+
+
+def checked_status(status: st_.Status, finite: bool, viol: float,
+                   residual: tuple = (0.0, 0.0, 0.0)) -> st_.Status:
+    """``status`` unless IPOPT's success is contradicted by NaN, by the constraints or by
+    stationarity (``residual``: ``stationarity(...)``)."""
+    if status.success and not finite:
+        return st_.make("invalid_number", "the solution contains NaN", status.ipopt)
+    if status.success and viol > FEASIBILITY_TOL:
+        return st_.make("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
+                        status.ipopt)
+    r, force, roundoff = residual
+    if status.success and r > STATIONARITY_RTOL * force + roundoff:
+        return st_.make("not_stationary", f"residual {r:.2e} per unit length against forces up to "
+                        f"{force:.2e} (B/L² units)", status.ipopt)
+    return status
+
+
+def frames_of(scene: Scene, st: Structure, es: EdgeState, X: np.ndarray) -> np.ndarray:
+    """Material frames (N, 3, 3) of a solution ``es`` with nodes ``X``: columns (tangent,
+    d2, d3).  Without director variables the frame is the clamp's director carried along
+    (planar: a constant angle to b2 = +z; spatial: the Bishop frame)."""
+    t = es.dirs
+    if es.d2 is not None:
+        return orthonormal_frames(t, es.d2)
+    a, b = scene.start, scene.end
+    if st.model == "planar":
+        return planar_frames(t, scene)
+    # spatial: Bishop frame, rotated to meet the (single) clamp's director
+    fr = bishop_frames(X, a.director if isinstance(a, Clamp) else None)
+    if isinstance(b, Clamp) and not isinstance(a, Clamp):
+        n = b.director
+        ang = math.atan2(float(np.dot(n, fr[-1, :, 2])), float(np.dot(n, fr[-1, :, 1])))
+        c, s = math.cos(ang), math.sin(ang)
+        d2 = c * fr[:, :, 1] + s * fr[:, :, 2]
+        fr = np.stack([fr[:, :, 0], d2, np.cross(fr[:, :, 0], d2)], axis=2)
+    return fr
+
+
+def orthonormal_frames(t: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """Frames (N, 3, 3) from unit tangents ``t`` and directors ``d2`` (made
+    perpendicular to ``t`` and unit)."""
+    d2 = d2 - np.sum(d2 * t, axis=1)[:, None] * t
+    d2 = d2 / np.linalg.norm(d2, axis=1)[:, None]
+    return np.stack([t, d2, np.cross(t, d2)], axis=2)
+
+
+def planar_frames(t: np.ndarray, scene: Scene) -> np.ndarray:
+    """Frames (N, 3, 3) of an untwisted planar rod with in-plane unit tangents ``t``
+    (N, 3): d2 keeps the clamp director's constant angle to the Bishop frame (b2 = +z,
+    b3 = t × z = (t_y, −t_x, 0); t × (t × z) = −z)."""
+    a, b = scene.start, scene.end
+    clamp = a if isinstance(a, Clamp) else b if isinstance(b, Clamp) else None
+    ang = 0.0
+    if clamp is not None:
+        n, ct = clamp.director, clamp.tangent
+        # n · (t × z) with t × z = (t_y, −t_x, 0)
+        ang = math.atan2(n[0] * ct[1] - n[1] * ct[0], n[2])
+    c, s = math.cos(ang), math.sin(ang)
+    F = np.zeros((len(t), 3, 3))
+    F[:, :, 0] = t
+    # d2 = c·z + s·(t × z), d3 = c·(t × z) − s·z
+    F[:, 0, 1], F[:, 1, 1], F[:, 2, 1] = s * t[:, 1], -s * t[:, 0], c
+    F[:, 0, 2], F[:, 1, 2], F[:, 2, 2] = c * t[:, 1], -c * t[:, 0], -s
+    return F
+
+
+def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float) -> dict:
+    """Force and moment of each support from ``∂L/∂p`` (see ``rodopt.nlp.build``);
+    linear in ``dLdp`` for fixed ``p``."""
+    ps = param_slices()
+    out = {}
+    for tag, name, sup in (("s", "start", scene.start), ("e", "end", scene.end)):
+        if isinstance(sup, Free):
+            continue
+        force = dLdp[ps[f"pos_{tag}"]] * (B / L**2)
+        moment = np.zeros(3)
+        if isinstance(sup, Clamp):
+            t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
+            m = cross3(t, dLdp[ps[f"tan_{tag}"]]) + cross3(n, dLdp[ps[f"nor_{tag}"]])
+            m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
+            moment = m * (B / L)
+        out[name] = Reaction(force=force, moment=moment)
+    return out
+
+
+def cross3(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~50 µs of overhead per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def iterations(ipstats: dict) -> int:
+    """IPOPT's iteration count (it is left uninitialised when IPOPT stops before its first
+    evaluation, e.g. on Invalid_Option)."""
+    return int(ipstats.get("iter_count", 0)) if ipstats.get("n_call_nlp_f", 1) else 0
+
+
+@dataclass(frozen=True)
+class Timing:
+    """What a solve cost: the build (0 if reused), the IPOPT call, and whether the NLP
+    was reused and the start warm."""
+
+    build: float = 0.0
+    solve: float = 0.0
+    reused: bool = False
+    warm: bool = False
+
+
+def make_stats(st: Structure, nlp, status: st_.Status, ipstats: dict, timing: Timing, viol: float,
+               extra: Optional[dict] = None) -> Stats:
+    extra = dict(extra or {})
+    if getattr(nlp, "origin", None):  # a compiled NLP (rodopt.nlp.compiled)
+        extra["compiled"] = {"origin": nlp.origin, "build_seconds": nlp.seconds, "path": str(nlp.path)}
+    return Stats(iterations=iterations(ipstats), build_seconds=timing.build, solve_seconds=timing.solve,
+                 variables=nlp.n_var, constraints=nlp.n_con, model=st.model,
+                 length_mode=st.length_mode, variant=st.variant,
+                 clamp="/".join(f for f in (st.start_form, st.end_form) if f) or "none",
+                 reused=timing.reused, warm_start=timing.warm, max_violation=viol,
+                 ipopt_status=status.ipopt, extra=extra)
+
+
+@dataclass
+class LevelShape:
+    """One NLP point in physical units: nodes (N+1, 3), frames (N, 3, 3), the planar
+    tangent angles and the configuration."""
+
+    X: np.ndarray
+    frames: np.ndarray
+    theta: Optional[np.ndarray]
+    state: EdgeState
+
+
+def level_shape(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, x0: np.ndarray) -> LevelShape:
+    """Nodes and frames of the NLP point ``x`` (``x0``: its first node, nondimensional)."""
+    es = nlp.unpack(x, p, x0)
+    X = es.positions * scene.rod.length
+    theta = None if es.theta is None else es.theta.copy()
+    return LevelShape(X, frames_of(scene, st, es, X), theta, es)
+
+
+def analyse_solution(sol: Solution) -> Stability:
+    """The stability analysis of a solved point (handed to its Result)."""
+    return stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
+
+
+def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: st_.Status,
+             post=None) -> tuple:
+    """rodopt's own check of an IPOPT point: ``(status, post, violation, finite)``;
+    ``post`` is None where ``x`` is not finite, ``finite`` says whether the point and its
+    energies and constraints are."""
+    finite = bool(np.all(np.isfinite(x)))
+    viol, residual = math.inf, (0.0, 0.0, 0.0)
+    if finite:
+        post = post if post is not None else nlp.post_values(x, p, lam_g)
+        viol = violation(nlp, x, post.g)
+        finite = bool(np.isfinite(post.bending + post.twist + post.work) and np.all(np.isfinite(post.g)))
+        if finite and status.success:
+            residual = stationarity(nlp, x, p, post)
+    else:
+        post = None
+    return checked_status(status, finite, viol, residual), post, viol, finite
+
+
+def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.ndarray,
+             status: st_.Status, ipstats: dict, timing: Timing, post=None,
+             message: str = "",
+             analyse: Optional[Callable[[Solution], Stability]] = analyse_solution) -> Result:
+    """The ``Result`` of the NLP point ``x`` (with multipliers ``lam_g``) under parameters
+    ``p``, checked in rodopt's own terms (``evaluate``); ``post``: ``nlp.post_values(x,
+    p, lam_g)`` if already evaluated; ``message`` is put before the status message."""
+    L, B = scene.rod.length, scene.rod.bending
+    status, post, viol, finite = evaluate(nlp, x, p, lam_g, status, post)
+    N = st.N
+    if finite:
+        shape = level_shape(scene, st, nlp, p, x, post.x0)
+        X, frames, theta = shape.X, shape.frames, shape.theta
+        reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L)
+        E_b, E_t, W = post.bending, post.twist, post.work
+    else:
+        E_b = E_t = W = math.nan
+        X = np.full((N + 1, 3), np.nan)
+        frames = np.full((N, 3, 3), np.nan)
+        reactions, theta = {}, None
+    stats = make_stats(st, nlp, status, ipstats, timing, viol)
+    scale = B / L
+    return Result(success=status.success, status=status.name,
+                  message=(message + ": " if message else "") + status.message,
+                  positions=X, frames=frames, energy=scale * (E_b + E_t - W),
+                  bending_energy=scale * E_b, twist_energy=scale * E_t, reactions=reactions,
+                  stats=stats, scene=scene, N=N, tangent_angles=theta,
+                  solution=Solution(st, x, p, lam_g, nlp, scene), analyse=analyse)

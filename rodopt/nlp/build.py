@@ -1,0 +1,461 @@
+"""The equilibrium NLP in CasADi, built once per ``Structure`` and reused for new numbers.
+
+Variables are edge directions (tangent angles in the planar model; unit tangents, and
+unit directors ``d2`` in the framed model), edge lengths in the free-edge modes, and a
+few scalars (slide coordinates, a free start point, penalty slacks).  Positions are
+``x_i = x_0 + Σ_{j≤i} r_j t_j``: they enter only the support rows and the (linear) work
+of dead loads, so the Hessian of the Lagrangian is banded and the constraint Jacobian is
+banded plus a few dense rows — one IPOPT iteration costs O(N).
+
+Every numeric scene datum is an NLP parameter, so a second solve with the same structure
+reuses the solver, and reactions come out exactly as ``∂L/∂p`` (envelope theorem: the
+derivative of the optimal energy with respect to a support's position is the force the
+support exerts; with respect to a rotation of its frame, the moment).
+
+The NLP is assembled from pure functions of the structure, one per job, each returning
+symbols: ``variable_layout`` (names, sizes, bounds), ``edge_directions``,
+``edge_lengths``, ``end_points``, ``elastic_energy``, ``load_work`` and
+``support_constraints``.  A new energy term, load or constraint is one more function
+(or one more branch inside the function of its kind), and ``RodNLP`` only calls them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, NamedTuple, Optional
+
+import casadi as ca
+import numpy as np
+
+from rodopt.discrete import energy as en
+from rodopt.discrete import geometry
+
+from .ipopt import bounds_dm, solver_options
+from .state import EdgeState
+from .structure import PARAM_SIZES, Structure, param_slices
+
+
+class PostValues(NamedTuple):
+    """Everything a Result needs from one NLP point (nondimensional: B = L = 1)."""
+
+    bending: float       #: bending energy
+    twist: float         #: twist energy
+    work: float          #: work of the dead loads
+    x0: np.ndarray       #: first node, (dim,)
+    g: np.ndarray        #: constraint values, (n_con,)
+    dLdp: np.ndarray     #: ∂L/∂p, the reactions' source, (n_p,)
+    dLdx: np.ndarray     #: ∇ₓL, the stationarity residual, (n_var,)
+
+    @classmethod
+    def split(cls, v: np.ndarray, sizes: list) -> "PostValues":
+        """Split a flat ``post`` vector (sizes of the seven parts) into its fields."""
+        o = np.cumsum([0] + list(sizes))
+        return cls(float(v[0]), float(v[1]), float(v[2]), v[o[3]:o[4]], v[o[4]:o[5]], v[o[5]:o[6]],
+                   v[o[6]:o[7]])
+
+
+class _Slices(dict):
+    """``name -> p[slice]``, created on first access (a CasADi slice costs ~10 µs and most
+    structures use a few of the parameters)."""
+
+    def __init__(self, p, slices: dict) -> None:
+        super().__init__()
+        self._p, self._slices = p, slices
+
+    def __missing__(self, name: str):
+        v = self[name] = self._p[self._slices[name]]
+        return v
+
+
+class _Rows:
+    """Constraint rows ``lb ≤ g ≤ ub`` collected in order."""
+
+    def __init__(self) -> None:
+        self.g: list = []
+        self.lb: list = []
+        self.ub: list = []
+
+    def add(self, expr, n: int, lb=0.0, ub=0.0) -> None:
+        self.g.append(expr)
+        self.lb += list(lb) if isinstance(lb, list) else [lb] * n
+        self.ub += list(ub) if isinstance(ub, list) else [ub] * n
+
+    def __len__(self) -> int:
+        return len(self.lb)
+
+
+# --- the pure functions of the structure ------------------------------------------------
+
+def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Names, slices and bounds of the NLP variables, in order."""
+    N, h = st.N, 1.0 / st.N
+    lo, hi = st.free_range
+    nf = hi - lo
+    inf = np.inf
+    rows = []
+    if st.model == "planar":
+        rows.append(("theta", nf, -inf, inf))
+    else:
+        rows.append(("tangent", 3 * nf, -inf, inf))
+    if st.model == "framed":
+        rows.append(("director", 3 * nf, -inf, inf))
+    if st.length_mode != "equal":
+        rows.append(("length", N, 1e-3 * h, st.mesh_bound * h if st.length_mode == "total" else inf))
+    if st.length_mode == "penalty":
+        rows += [("lambda", 1, 1e-3, inf), ("slack_len", 1, 0.0, inf), ("slack_max", 1, 0.0, inf)]
+    if st.start_slide:
+        rows.append(("sigma_s", 1, -inf, inf))
+    if st.end_slide:
+        rows.append(("sigma_e", 1, -inf, inf))
+    if st.start == "free":
+        rows.append(("x0", st.dim, -inf, inf))
+    if st.distributed and st.length_mode != "equal":
+        rows.append(("load_weight", N, -inf, inf))
+    if st.end_moment:
+        rows.append(("theta_end", 1, -inf, inf))
+    slices, k = {}, 0
+    for name, n, _, _ in rows:
+        slices[name] = slice(k, k + n)
+        k += n
+    lb = np.concatenate([np.full(n, a) for _, n, a, _ in rows])
+    ub = np.concatenate([np.full(n, b) for _, n, _, b in rows])
+    return slices, lb, ub
+
+
+@dataclass
+class Directions:
+    """Edge directions of a structure, as symbols.
+
+    Attributes
+    ----------
+    T : (dim, N)
+        Unit tangents (planar: (cos θ, sin θ)).
+    cos_int : (1, N−1)
+        cos of the turning angle at the interior nodes.
+    theta : (1, N) or None
+        Tangent angles (planar model).
+    Tf, Df : the free tangent / director variables as 3 × nf (spatial / framed).
+    D : (3, N) or None
+        Directors d2 (framed model).
+    """
+
+    T: Any
+    cos_int: Any
+    theta: Any = None
+    Tf: Any = None
+    Df: Any = None
+    D: Any = None
+
+
+def edge_directions(st: Structure, V: dict, P: dict) -> Directions:
+    """Tangents (and directors) of all edges: the variables, with fixed edge-clamp edges
+    taken from the parameters."""
+    lo, hi = st.free_range
+    nf = hi - lo
+    fixed_a, fixed_b = st.fixed_edges
+    if st.model == "planar":
+        theta = ca.vertcat(*([P["angle_s"]] if fixed_a else []), V["theta"],
+                           *([P["angle_e"]] if fixed_b else [])).T  # 1×N
+        T = ca.vertcat(ca.cos(theta), ca.sin(theta))  # 2×N
+        return Directions(T=T, cos_int=ca.cos(theta[:, 1:] - theta[:, :-1]), theta=theta)
+    Tf = ca.reshape(V["tangent"], 3, nf)
+    T = ca.horzcat(*([P["tan_s"]] if fixed_a else []), Tf, *([P["tan_e"]] if fixed_b else []))
+    out = Directions(T=T, cos_int=ca.sum1(T[:, :-1] * T[:, 1:]), Tf=Tf)
+    if st.model == "framed":
+        out.Df = ca.reshape(V["director"], 3, nf)
+        out.D = ca.horzcat(*([P["nor_s"]] if fixed_a else []), out.Df, *([P["nor_e"]] if fixed_b else []))
+    return out
+
+
+def edge_lengths(st: Structure, V: dict) -> tuple:
+    """``(r, λ)``: edge lengths (1 × N; numpy constants with equal edges, so the weights
+    fold into the graph) and the length ratio λ = ℓ/L (a variable in penalty mode)."""
+    r = V["length"].T if st.length_mode != "equal" else np.full((1, st.N), 1.0 / st.N)
+    return r, (V["lambda"] if st.length_mode == "penalty" else 1.0)
+
+
+def end_points(st: Structure, V: dict, P: dict, dirs: Directions, r) -> tuple:
+    """``(x_0, x_N)``: the first node (a variable at a free start, else the support's
+    point moved along its slide) and the last, ``x_0 + Σ r_i t_i``."""
+    dim = st.dim
+    if st.start == "free":
+        x0 = V["x0"]
+    else:
+        sig = V["sigma_s"] if st.start_slide else 0.0
+        x0 = P["pos_s"][:dim] + sig * P["slide_s"][:dim]
+    return x0, x0 + ca.sum2(ca.repmat(r, dim, 1) * dirs.T[:dim, :])
+
+
+def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, lam) -> tuple:
+    """``(E_bend, E_twist)`` in units of B/L: the paper's Bend_i and Tor_i summed over the
+    interior nodes, the half cells of node clamps (and of a moment-loaded free end), and
+    the closure node of a ring."""
+    N, planar, framed = st.N, st.model == "planar", st.model == "framed"
+    T = dirs.T
+    bend = ca.sum2(en.bend_node(dirs.cos_int, r[:, :-1], r[:, 1:], st.variant))
+    ring = st.start == "ring"
+    if ring:  # closure node between edge N and edge 1
+        bend += en.bend_node(ca.dot(T[:, -1], T[:, 0]), r[:, -1], r[:, 0], st.variant)
+    tw = 0.0
+    for tag, kind, form in (("s", st.start, st.start_form), ("e", st.end, st.end_form)):
+        if kind != "clamp" or form != "node":
+            continue
+        k = 0 if tag == "s" else N - 1
+        c = ca.cos(dirs.theta[:, k] - P[f"angle_{tag}"]) if planar else ca.dot(T[:, k], P[f"tan_{tag}"])
+        bend += en.bend_half_cell(c, r[:, k], st.variant)
+        if framed:
+            D = dirs.D
+            m = (geometry.frame_twist(P["tan_s"], P["nor_s"], T[:, 0], D[:, 0]) if tag == "s"
+                 else geometry.frame_twist(T[:, -1], D[:, -1], P["tan_e"], P["nor_e"]))
+            tw += en.twist_half_cell(m, r[:, k])
+    if st.end_moment:
+        # a free end under a moment acts at the node: ghost tangent angle with a half-cell
+        # bending term (otherwise the last half edge is straight and the energy is only
+        # first order); the moment works on the ghost angle (``load_work``)
+        bend += en.bend_half_cell(ca.cos(V["theta_end"] - dirs.theta[:, -1]), r[:, -1], st.variant)
+    E_bend = 0.5 * lam**3 * bend
+    if not framed:
+        return E_bend, 0.0
+    D = dirs.D
+    ta, da, tb, db = (ca.SX.sym(n, 3) for n in ("ta", "da", "tb", "db"))
+    twf = ca.Function("twist", [ta, da, tb, db], [geometry.frame_twist(ta, da, tb, db)])
+    m_int = twf.map(N - 1)(T[:, :-1], D[:, :-1], T[:, 1:], D[:, 1:])
+    tw = ca.sum2(en.twist_node(m_int, r[:, :-1], r[:, 1:])) + tw
+    if ring:
+        m_close = geometry.frame_twist(T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
+        tw += en.twist_node(m_close, r[:, -1], r[:, 0])
+    return E_bend, 0.5 * P["twist_ratio"] * lam * tw
+
+
+def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows: _Rows):
+    """Work of the dead loads (units B/L): end forces, a planar end moment on the ghost
+    angle, and a uniform load ``∫ q·u ds`` by the trapezoid rule on the nodes (with free
+    edge lengths its weights are variables tied by local rows, added to ``rows``)."""
+    dim, N = st.dim, st.N
+    W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
+    if st.end_moment:
+        W += P["moment_e"] * V["theta_end"]
+    if not st.distributed:
+        return W
+    q, T = P["load"][:dim], dirs.T
+    if st.length_mode != "equal":
+        # Q_j = Σ_{i>=j} w_i (trapezoid weights): local recursion keeps the Hessian banded
+        Q = V["load_weight"].T
+        rows.add(ca.vertcat(Q[:, -1] - 0.5 * r[:, -1],
+                            (Q[:, :-1] - Q[:, 1:] - 0.5 * (r[:, :-1] + r[:, 1:])).T), N)
+        return W + ca.dot(q, (Q[:, 0] + 0.5 * r[:, 0]) * x0
+                          + ca.sum2(ca.repmat(Q * r, dim, 1) * T[:dim, :]))
+    h = 1.0 / N
+    w = ca.DM(1.0 - (np.arange(1, N + 1) - 0.5) * h).T  # Σ_{i>=j} w_i, 1×N
+    return W + ca.dot(q, x0 + ca.sum2(ca.repmat(h * w, dim, 1) * T[:dim, :]))
+
+
+def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
+    """Per-edge unit tangents (and orthonormal directors); returns their rows (removed
+    analytically by ``rodopt.nlp.stability``)."""
+    u0 = len(rows)
+    if st.model != "planar":
+        rows.add(ca.sum1(dirs.Tf * dirs.Tf).T - 1.0, dirs.Tf.shape[1])
+    if st.model == "framed":
+        nf = dirs.Df.shape[1]
+        rows.add(ca.vertcat(ca.sum1(dirs.Df * dirs.Df).T - 1.0, ca.sum1(dirs.Tf * dirs.Df).T), 2 * nf)
+    return slice(u0, len(rows))
+
+
+def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, lam, xN,
+                        rows: _Rows):
+    """The end support's position, a ring's gauge and the length rows; returns the
+    penalty mode's extra objective (0 otherwise)."""
+    dim, N = st.dim, st.N
+    if st.end not in ("free", "ring"):
+        sig = V["sigma_e"] if st.end_slide else 0.0
+        rows.add(xN - (P["pos_e"][:dim] + sig * P["slide_e"][:dim]), dim)
+    if st.start == "ring":
+        # closure x_N = x_0, and the gauge of the remaining symmetry (rigid rotation about
+        # edge 1 combined with a uniform counter-rotation of the material frame): the node
+        # opposite edge 1 stays in the initial plane (a far node keeps the row well
+        # conditioned); its multiplier vanishes at an equilibrium
+        rows.add(xN - P["pos_e"][:dim], dim)
+        half = N // 2
+        rows.add(ca.dot(P["gauge"], ca.sum2(ca.repmat(r[:, :half], 3, 1) * dirs.T[:, :half])), 1)
+    if st.length_mode == "total":
+        rows.add(ca.sum2(r) - 1.0, 1)
+    elif st.length_mode == "penalty":
+        alpha, beta = st.penalty
+        s, mx = V["slack_len"], V["slack_max"]
+        rows.add(ca.vertcat(lam - ca.sum2(r), lam - 1.0 - s, 1.0 - lam - s, (r - mx).T), 3 + N,
+                 lb=[0.0, -np.inf, -np.inf] + [-np.inf] * N, ub=[0.0] * (3 + N))
+        return 0.5 * (N**alpha * s + N**beta * mx)
+    return 0.0
+
+
+# --- the NLP object ---------------------------------------------------------------------
+
+class RodNLP:
+    """The symbolic NLP of one structure and its IPOPT solver.
+
+    Parameters
+    ----------
+    st : Structure
+    ipopt : dict or None
+        IPOPT options (without the ``ipopt.`` prefix); None builds no solver (a level of
+        a ``StackedNLP``, which owns the solver).
+    graph : {"mx", "sx"}
+        CasADi graph type (MX: vectorised nodes, O(1) construction; SX: scalar graph).
+    p : casadi.MX, optional
+        A parameter symbol to share (the levels of a ``StackedNLP``).
+
+    A compiled variant without the symbolic build is ``rodopt.nlp.compiled.CompiledNLP``;
+    both satisfy what the rest of rodopt uses: ``st``, ``slices``, the bounds, ``n_var``,
+    ``n_con``, ``unit_rows``, ``pack``, ``unpack``, ``post_values``,
+    ``lagrangian_hessian`` and ``kkt_functions``.
+    """
+
+    def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx",
+                 p: Optional[ca.MX] = None) -> None:
+        self.st = st
+        S = ca.MX if graph == "mx" else ca.SX
+        self.p = p = S.sym("p", sum(PARAM_SIZES.values())) if p is None else p
+        P = _Slices(p, param_slices())  # the named parameters, sliced on first use
+        self.slices, self.lbx, self.ubx = variable_layout(st)
+        self.x = S.sym("x", int(self.lbx.size))
+        V = {name: self.x[sl] for name, sl in self.slices.items()}
+
+        rows = _Rows()
+        dirs = edge_directions(st, V, P)
+        r, lam = edge_lengths(st, V)
+        x0, xN = end_points(st, V, P, dirs, r)
+        E_bend, E_twist = elastic_energy(st, V, P, dirs, r, lam)
+        W = load_work(st, V, P, dirs, r, x0, xN, rows)
+        self.unit_rows = unit_constraints(st, dirs, rows)
+        extra = support_constraints(st, V, P, dirs, r, lam, xN, rows)
+        self.f = f = E_bend + E_twist - W + extra
+
+        self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)
+        self.lbg, self.ubg = np.array(rows.lb, dtype=float), np.array(rows.ub, dtype=float)
+        self.n_var, self.n_con = self.x.numel(), self.g.numel()
+        if ipopt is not None:
+            self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g},
+                                    solver_options(ipopt))
+            self.bounds = bounds_dm(self.lbx, self.ubx, self.lbg, self.ubg)
+        self.lam_g = S.sym("lam_g", self.n_con)
+        self.lagrangian = f + (ca.dot(self.lam_g, self.g) if self.n_con else 0)
+        # everything a Result needs after the solve, in one call: energies, work, first
+        # node, constraint values, ∂L/∂p (the reactions) and ∇ₓL (rodopt's own check of
+        # stationarity); one flat output, so a single DM → numpy conversion per call
+        outs = [E_bend, E_twist, W, x0, self.g, ca.gradient(self.lagrangian, p),
+                ca.gradient(self.lagrangian, self.x)]
+        self.post_sizes = [int(o.numel()) if hasattr(o, "numel") else 1 for o in outs]
+        self.post_flat = ca.vertcat(*[ca.vec(o) if isinstance(o, S) else S(o) for o in outs])
+
+    @cached_property
+    def post(self) -> ca.Function:
+        """``(x, p, lam_g)`` → everything a Result needs, flat (split by ``post_values``);
+        built on first use (the levels of a StackedNLP use the stack's own)."""
+        return ca.Function("post", [self.x, self.p, self.lam_g], [self.post_flat])
+
+    @cached_property
+    def hessian_function(self) -> ca.Function:
+        """``(x, p, lam_g) -> (∇²ₓL, ∇ₓg)`` as sparse matrices."""
+        H = ca.hessian(self.lagrangian, self.x)[0]
+        J = ca.jacobian(self.g, self.x)
+        return ca.Function("lagrangian_hessian", [self.x, self.p, self.lam_g], [H, J])
+
+    @cached_property
+    def kkt_function(self) -> ca.Function:
+        """``(x, p, λ, dp) -> (F, ∂F/∂p·dp)`` with ``F = [∇ₓL; g]`` (arclength continuation)."""
+        F = ca.vertcat(ca.gradient(self.lagrangian, self.x), self.g)
+        dp = type(self.p).sym("dp", self.p.numel())
+        return ca.Function("kkt_residual", [self.x, self.p, self.lam_g, dp], [F, ca.jtimes(F, self.p, dp)])
+
+    def lagrangian_hessian(self) -> ca.Function:
+        return self.hessian_function
+
+    def kkt_functions(self) -> ca.Function:
+        return self.kkt_function
+
+    # --- numeric methods (shared with rodopt.nlp.compiled through NumericLevel) ---------
+    def pack(self, s: EdgeState) -> np.ndarray:
+        return pack(self, s)
+
+    def unpack(self, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None) -> EdgeState:
+        return unpack(self, x, p, x0)
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> PostValues:
+        """Everything a Result needs, by one CasADi call (see ``PostValues``)."""
+        return PostValues.split(np.asarray(self.post(x, p, lam_g)).reshape(-1), self.post_sizes)
+
+    def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The constraint rows ``g`` at ``x``."""
+        return self.post_values(x, p, np.zeros(self.n_con)).g
+
+
+def pack(nlp, s: EdgeState) -> np.ndarray:
+    """The NLP vector of a configuration (projected onto the bounds); ``nlp`` is any NLP
+    with ``st``, ``slices``, ``n_var`` and the variable bounds."""
+    st, x = nlp.st, np.zeros(nlp.n_var)
+    lo, hi = st.free_range
+    sl = nlp.slices
+    if st.model == "planar":
+        x[sl["theta"]] = s.theta[lo:hi]
+    else:
+        x[sl["tangent"]] = s.dirs[lo:hi].reshape(-1)
+    if "director" in sl:
+        x[sl["director"]] = s.d2[lo:hi].reshape(-1)
+    if "length" in sl:
+        x[sl["length"]] = s.r
+    if "lambda" in sl:
+        x[sl["lambda"]] = s.r.sum()
+        x[sl["slack_len"]] = abs(s.r.sum() - 1.0)
+        x[sl["slack_max"]] = s.r.max()
+    if "load_weight" in sl:
+        w = np.concatenate([0.5 * (s.r[:-1] + s.r[1:]), [0.5 * s.r[-1]]])
+        x[sl["load_weight"]] = np.cumsum(w[::-1])[::-1]
+    if "sigma_s" in sl:
+        x[sl["sigma_s"]] = s.sigma[0]
+    if "sigma_e" in sl:
+        x[sl["sigma_e"]] = s.sigma[1]
+    if "x0" in sl:
+        x[sl["x0"]] = s.x0[: st.dim]
+    if "theta_end" in sl:
+        x[sl["theta_end"]] = s.theta[-1]
+    return np.clip(x, nlp.lbx, nlp.ubx)
+
+
+def unpack(nlp, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None) -> EdgeState:
+    """The configuration of an NLP vector ``x`` under parameters ``p`` (``x0``: the first
+    node if already evaluated)."""
+    st, sl, N = nlp.st, nlp.slices, nlp.st.N
+    lo, hi = st.free_range
+    ps = param_slices()
+    theta = None
+    if st.model == "planar":
+        theta = np.empty(N)
+        theta[lo:hi] = x[sl["theta"]]
+        if lo:
+            theta[0] = p[ps["angle_s"]][0]
+        if hi < N:
+            theta[-1] = p[ps["angle_e"]][0]
+        dirs = np.column_stack([np.cos(theta), np.sin(theta), np.zeros(N)])
+    else:
+        dirs = np.empty((N, 3))
+        dirs[lo:hi] = x[sl["tangent"]].reshape(-1, 3)
+        if lo:
+            dirs[0] = p[ps["tan_s"]]
+        if hi < N:
+            dirs[-1] = p[ps["tan_e"]]
+    d2 = None
+    if "director" in sl:
+        d2 = np.empty((N, 3))
+        d2[lo:hi] = x[sl["director"]].reshape(-1, 3)
+        if lo:
+            d2[0] = p[ps["nor_s"]]
+        if hi < N:
+            d2[-1] = p[ps["nor_e"]]
+    r = x[sl["length"]] if "length" in sl else np.full(N, 1.0 / N)
+    sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
+                      x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
+    if x0 is None:
+        x0 = nlp.post_values(x, p, np.zeros(nlp.n_con)).x0
+    x0 = np.append(x0, 0.0) if len(x0) == 2 else np.asarray(x0, dtype=float)
+    return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)

@@ -1,0 +1,47 @@
+"""The in-memory cache of built NLPs: a second solve of the same structure (supports, N,
+options; new numbers) reuses the solver instead of building the graph again."""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Callable
+
+from .build import RodNLP
+from .compiled import compiled_nlp
+from .stack import StackedNLP
+from .structure import Structure
+
+_CACHE: "OrderedDict[tuple, object]" = OrderedDict()
+#: how many built NLPs are kept (least recently used dropped first)
+CACHE_SIZE = 16
+
+
+def cached(key, build: Callable[[], object]) -> tuple[object, bool]:
+    """The cached object of ``key`` (built by ``build`` if absent) and whether it was
+    already there."""
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key], True
+    obj = _CACHE[key] = build()
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return obj, False
+
+
+def get_nlp(st: Structure, ipopt: dict, graph: str = "mx", jit: bool = False) -> tuple:
+    """The NLP of ``st`` under IPOPT options ``ipopt`` and whether it was cached;
+    ``jit``: compiled, through the on-disk cache of ``rodopt.nlp.compiled``."""
+    def build():
+        return compiled_nlp([st], ipopt, graph) if jit else RodNLP(st, ipopt, graph=graph)
+    return cached((st, tuple(sorted(ipopt.items())), graph, jit), build)
+
+
+def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple:
+    """The ``StackedNLP`` of these structures (``jit``: compiled) and whether it was cached."""
+    def build():
+        return compiled_nlp(list(structures), ipopt) if jit else StackedNLP(structures, ipopt)
+    return cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)
+
+
+def clear_cache() -> None:
+    """Forget all built NLPs."""
+    _CACHE.clear()

@@ -1,0 +1,92 @@
+"""The IPOPT side of an NLP: its options (validated), the ``nlpsol`` options shared by
+every build, the one call path ``run_solver``, and the guard that turns CasADi's
+construction errors into a ``ValueError``."""
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional, TypeVar
+
+import casadi as ca
+import numpy as np
+
+from rodopt.validate import finite_scalar, flag
+
+from . import status as st_
+
+#: nlpsol options of every rodopt solver: rodopt computes ∂L/∂p itself (the reactions),
+#: so CasADi's lam_p/lam_x post-computation is skipped
+NLPSOL_OPTIONS = {"print_time": False, "calc_lam_p": False, "calc_lam_x": False}
+#: IPOPT's iteration counter is a C int
+MAX_ITER_LIMIT = 2**31 - 1
+#: the loosest IPOPT tolerance rodopt accepts: IPOPT's ``tol`` bounds its *scaled* KKT
+#: error, and per-edge gradients are O(h), so a loose tol lets the initial guess pass as
+#: converged (rodopt's own stationarity check catches what gets through)
+MAX_TOL = 1e-4
+
+T = TypeVar("T")
+
+
+def solver_options(ipopt: dict) -> dict:
+    """The ``nlpsol`` options for IPOPT options ``ipopt`` (without the ``ipopt.`` prefix)."""
+    return {"ipopt": dict(ipopt), **NLPSOL_OPTIONS}
+
+
+def ipopt_options(tol: float, max_iter: int, verbose: bool, extra: Optional[dict]) -> dict:
+    """IPOPT's options for a solve, checked: ``ValueError`` naming the option otherwise."""
+    tol = finite_scalar("tol", tol, positive=True)
+    if tol > MAX_TOL:
+        raise ValueError(f"tol must be in (0, {MAX_TOL:g}] (IPOPT's tolerance on its scaled KKT error; a "
+                         f"looser one can accept a point that is not an equilibrium), got {tol:g}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not 0 <= max_iter <= MAX_ITER_LIMIT:
+        raise ValueError(f"max_iter must be an integer in [0, {MAX_ITER_LIMIT}], got {max_iter!r}")
+    flag("verbose", verbose)
+    opts = {"tol": tol, "acceptable_tol": max(1e-6, tol), "max_iter": int(max_iter),
+            "print_level": 5 if verbose else 0, "sb": "yes"}
+    if extra is not None and not isinstance(extra, dict):
+        raise ValueError(f"ipopt must be a dict of IPOPT options, got {type(extra).__name__}")
+    for k, v in (extra or {}).items():
+        if not isinstance(k, str):
+            raise ValueError(f"ipopt: option names must be strings, got {k!r}")
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"ipopt: option {k!r} must be finite, got {v!r}")
+        if not isinstance(v, (str, int, float)) or isinstance(v, bool):
+            raise ValueError(f"ipopt: option {k!r} must be a number or a string, got {v!r}")
+    opts.update(extra or {})
+    return opts
+
+
+def bounds_dm(lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple:
+    """The four bound vectors as CasADi DMs (converted once per NLP, not per call)."""
+    return tuple(ca.DM(b) for b in (lbx, ubx, lbg, ubg))
+
+
+def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple:
+    """One IPOPT call of ``nlp`` (anything with ``solver``, ``bounds``, ``n_var`` and
+    ``n_con``) from ``x0`` under parameters ``p``: ``(x, lam_g, ipopt_stats, status)``.
+
+    An IPOPT/CasADi error becomes status ``error`` with NaN ``x`` (reported, never a
+    crash of the session).  The positional call skips CasADi's keyword dictionaries
+    (~0.1 ms per solve).
+    """
+    lbx, ubx, lbg, ubg = nlp.bounds
+    try:
+        out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
+    except RuntimeError as exc:
+        ipstats = nlp.solver.stats()
+        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        return np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con), ipstats, status
+    ipstats = nlp.solver.stats()
+    # outputs: x, f, g, lam_x, lam_g, lam_p (ca.nlpsol_out())
+    return (out[0].full().reshape(-1), out[4].full().reshape(-1), ipstats,
+            st_.from_ipopt(ipstats.get("return_status", "unknown")))
+
+
+def guarded_build(make: Callable[[], T]) -> T:
+    """Build (or fetch) an NLP; CasADi's construction errors (e.g. an unknown IPOPT
+    option) become a ValueError that says so."""
+    try:
+        return make()
+    except RuntimeError as exc:
+        lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+        raise ValueError("ipopt: building the solver failed (an unknown or invalid IPOPT option?): "
+                         + (lines[-1][:300] if lines else "")) from None

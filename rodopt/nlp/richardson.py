@@ -1,0 +1,199 @@
+"""Richardson extrapolation over N, 2N (and 4N).  The equal-edge discretisation has an
+error expansion ``a₂h² + a₃h³ + O(h⁴)`` in h = L/N — the h³ term comes from the end
+half cells (e.g. a free end, where the spline is straight over the last half edge
+while κ vanishes only linearly) — so two levels leave O(h³) and three levels O(h⁴)
+(measured on the α = 2 cantilever: orders 3.0 and 4.0).
+
+All levels are solved in one IPOPT call (``rodopt.nlp.stack.StackedNLP``) and
+post-processed by one fused CasADi call; each level is checked and turned into arrays by
+the same functions as a single solve (``rodopt.nlp.assemble``), and this module only
+combines them.  Node i of the N mesh is node 2i of the 2N mesh (and 4i of the 4N mesh),
+so node positions are extrapolated at the common nodes; energies are scalars, and the
+reactions are extrapolated through ``∂L/∂p``, on which they depend linearly.  Frames are
+recomputed: tangents from the extrapolated nodes, directors from the base level
+projected onto them.
+
+**One branch.**  Extrapolation is only meaningful when the levels are discretisations of
+the same equilibrium.  Their difference is then the O(h²) of the discretisation, which
+is bounded by the resolution of the shape: ``|X_2N − X_N| ≲ ψ² L`` and
+``|E_2N − E_N| ≲ ψ² (|E_el| + |W|)`` with ψ the largest turning or twist angle per edge of
+the N level (the O(h²) constants measured on the named problems are 0.1–0.2, so the
+factor ``BRANCH_FACTOR = 1`` leaves a margin of 5–10).  Levels that differ by more landed
+on different equilibria: the finer levels are then solved again, warm-started from the
+N level's shape (one branch followed through the levels), and if they still differ the
+result is status ``mixed_branches``, never a success.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+from rodopt.discrete.geometry import frame_twists
+from rodopt.result import Result, Solution, Stability, Verdict
+
+from . import status as st_
+from .assemble import (
+    Timing,
+    analyse_solution,
+    assemble,
+    evaluate,
+    level_shape,
+    make_stats,
+    orthonormal_frames,
+    planar_frames,
+    reactions_of,
+)
+from .cache import get_stacked
+from .guess import default_states, initial_state, resampled, state_from_curve
+from .ipopt import guarded_build, run_solver
+
+#: levels whose difference exceeds this × ψ² (see the module docstring) are on two branches
+BRANCH_FACTOR = 1.0
+
+
+def combine(values: list):
+    """Romberg table for an error ``a₂h² + a₃h³ + …``: two levels cancel h², three
+    levels h² and h³.  Returns (estimate, last correction) — the correction is signed."""
+    if len(values) == 2:
+        a, b = values
+        return b + (b - a) / 3.0, (b - a) / 3.0
+    a, b, c = values
+    r1 = b + (b - a) / 3.0
+    r2 = c + (c - b) / 3.0
+    return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
+
+
+def resolution(shape) -> float:
+    """ψ: the largest turning angle between neighbouring edges (and twist angle, with
+    directors) of a level, radians."""
+    t = shape.frames[:, :, 0]
+    psi = float(np.max(np.arccos(np.clip(np.sum(t[:-1] * t[1:], axis=1), -1.0, 1.0)), initial=0.0))
+    if shape.state.d2 is not None and len(t) > 1:
+        psi = max(psi, float(np.max(np.abs(frame_twists(shape.frames)))))
+    return psi
+
+
+def branch_mismatch(shapes: list, posts: list, L: float) -> Optional[str]:
+    """None if consecutive levels differ by no more than one branch's O(h²); else what
+    differs (nondimensional energies in ``posts``, nodes in ``shapes``)."""
+    for k in range(len(shapes) - 1):
+        a, b = shapes[k], shapes[k + 1]
+        psi2 = resolution(a) ** 2
+        dx = float(np.max(np.linalg.norm(b.X[::2] - a.X, axis=1))) / L
+        pa, pb = posts[k], posts[k + 1]
+        ea, eb = pa.bending + pa.twist - pa.work, pb.bending + pb.twist - pb.work
+        scale = abs(pa.bending) + abs(pa.twist) + abs(pa.work)
+        de = abs(eb - ea)
+        if dx > BRANCH_FACTOR * psi2 + 1e-8 or de > BRANCH_FACTOR * psi2 * scale + 1e-10:
+            Na, Nb = len(a.X) - 1, len(b.X) - 1
+            return (f"levels N = {Na} and {Nb} differ by {dx:.3g} L in shape and {de:.3g} B/L in "
+                    f"energy, against ψ² = {psi2:.3g} for one branch")
+    return None
+
+
+def _level_stability(levels: list):
+    """The stability of the Richardson result: the levels' verdicts must agree."""
+    def analyse(sol: Solution) -> Stability:
+        found = [analyse_solution(s) for s in levels]
+        if len({s.verdict for s in found}) == 1:
+            return found[0]
+        said = ", ".join(f"N = {s.structure.N}: {f.verdict}" for s, f in zip(levels, found))
+        return Stability(Verdict.UNKNOWN, found[0].eigenvalues, -1, found[0].modes, found[0].vectors,
+                         found[0].method, reason=f"the Richardson levels disagree ({said})")
+    return analyse
+
+
+def _starts(scene, sts: list, stack, initial, shape0=None) -> np.ndarray:
+    """Stacked start: every level from ``initial`` (None: the default curve, computed
+    once at the finest level), or from the N level's ``shape0`` (one branch)."""
+    framed = sts[0].model == "framed"
+    L = scene.rod.length
+    if shape0 is not None:
+        states = [shape0.state]
+        for st in sts[1:]:
+            X, d2 = resampled(shape0.X, shape0.frames[:, :, 1], np.linspace(0.0, L, st.N + 1))
+            states.append(state_from_curve(scene, X / L, d2 if framed else None, True, framed))
+    elif initial is None:
+        states = default_states(scene, [st.N for st in sts], directors=framed)
+    else:
+        states = [initial_state(scene, st.N, initial, equal=True, directors=framed) for st in sts]
+    return np.concatenate([lv.pack(es) for es, lv in zip(states, stack.levels)])
+
+
+def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: bool = False) -> Result:
+    """Solve the levels ``sts`` (N, 2N[, 4N]) of a (non-ring) scene in one IPOPT call from
+    ``initial`` (see ``rodopt.nlp.guess.initial_state``) under the checked parameters
+    ``p`` and return the extrapolated ``Result``; the error estimates (size of the last
+    Romberg correction) are in ``res.stats.extra["richardson"]``."""
+    t0 = time.perf_counter()
+    stack, reused = guarded_build(lambda: get_stacked(sts, ipopt, jit))
+    build = 0.0 if reused else time.perf_counter() - t0
+    levels = [st.N for st in sts]
+    L, B = scene.rod.length, scene.rod.bending
+
+    def attempt(x0):
+        t1 = time.perf_counter()
+        x, lam, ipstats, status = run_solver(stack, x0, p)
+        spent = time.perf_counter() - t1
+        posts = stack.post_values(x, p, lam) if np.all(np.isfinite(x)) else [None] * len(sts)
+        checked = [evaluate(lv, x[xs], p, lam[gs], status, post)
+                   for lv, xs, gs, post in zip(stack.levels, stack.x_slices, stack.g_slices, posts)]
+        bad = next((c[0] for c in checked if not c[0].success), None)
+        return (x, lam, ipstats, spent, (bad or checked[0][0]), [c[1] for c in checked],
+                max(c[2] for c in checked))
+
+    x, lam, ipstats, spent, status, posts, viol = attempt(_starts(scene, sts, stack, initial))
+    base, xs0, gs0 = stack.levels[0], stack.x_slices[0], stack.g_slices[0]
+    timing = Timing(build, spent, reused, False)
+    if not status.success:
+        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0], status, ipstats, timing,
+                        post=posts[0], message=f"richardson levels N = {levels}")
+    shapes = [level_shape(scene, st, lv, p, x[xs], post.x0)
+              for st, lv, xs, post in zip(sts, stack.levels, stack.x_slices, posts)]
+    mismatch = branch_mismatch(shapes, posts, L)
+    retried = False
+    if mismatch is not None:  # follow the N level's branch through the finer levels
+        retried = True
+        x2, lam2, ip2, spent2, status2, posts2, viol2 = attempt(_starts(scene, sts, stack, None, shapes[0]))
+        timing = Timing(build, spent + spent2, reused, False)
+        if status2.success:
+            x, lam, ipstats, posts, viol = x2, lam2, ip2, posts2, viol2
+            shapes = [level_shape(scene, st, lv, p, x[xs], post.x0)
+                      for st, lv, xs, post in zip(sts, stack.levels, stack.x_slices, posts)]
+            mismatch = branch_mismatch(shapes, posts, L)
+        if mismatch is not None:
+            return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
+                            st_.make("mixed_branches", mismatch, status.ipopt), ipstats, timing,
+                            post=posts[0], message=f"richardson levels N = {levels}")
+
+    scale = B / L
+    Xr, dX = combine([s.X[:: 2**k] for k, s in enumerate(shapes)])
+    Er, dE = combine([(q.bending + q.twist - q.work) * scale for q in posts])
+    Ebr, _ = combine([q.bending * scale for q in posts])
+    Etr, _ = combine([q.twist * scale for q in posts])
+    Dr, dD = combine([q.dLdp for q in posts])
+    reactions = reactions_of(scene, p, Dr, B, L)
+    corr = reactions_of(scene, p, dD, B, L)
+    rerr = {name: float(max(np.max(np.abs(c.force)), np.max(np.abs(c.moment)))) for name, c in corr.items()}
+    t = np.diff(Xr, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    frames = (planar_frames(t, scene) if sts[0].model == "planar"
+              else orthonormal_frames(t, shapes[0].frames[:, :, 1]))
+    extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE)),
+                            "position_error_estimate": float(np.max(np.linalg.norm(dX, axis=-1))),
+                            "reaction_error_estimate": rerr, "branch_retry": retried}}
+    stats = make_stats(sts[0], stack, status, ipstats, timing, viol, extra)
+    theta = shapes[0].theta
+    if theta is not None:  # the base level's continuous angles, moved to the new tangents
+        d = np.arctan2(t[:, 1], t[:, 0]) - theta
+        theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
+    sols = [Solution(st, x[xs], p, lam[gs], lv, scene)
+            for st, lv, xs, gs in zip(sts, stack.levels, stack.x_slices, stack.g_slices)]
+    return Result(success=True, status=status.name,
+                  message=status.message + f" (Richardson over N = {levels})",
+                  positions=Xr, frames=frames, energy=float(Er), bending_energy=float(Ebr),
+                  twist_energy=float(Etr), reactions=reactions, stats=stats, scene=scene,
+                  N=sts[0].N, tangent_angles=theta, solution=sols[0], analyse=_level_stability(sols))

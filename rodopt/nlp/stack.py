@@ -1,0 +1,73 @@
+"""Several NLPs of one scene in a single NLP with a block-diagonal Hessian: the
+Richardson levels N, 2N, 4N solved by one IPOPT call, paying its fixed cost once."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .build import PostValues, RodNLP
+from .ipopt import bounds_dm, solver_options
+from .structure import PARAM_SIZES
+
+
+def stack_layout(stack, levels: list) -> None:
+    """Sizes, slices and bounds of the stacked variables and constraints of ``levels``
+    (set on ``stack``: a StackedNLP or rodopt.nlp.compiled.CompiledStack)."""
+    n = [lv.n_var for lv in levels]
+    m = [lv.n_con for lv in levels]
+    stack.n_var, stack.n_con = int(sum(n)), int(sum(m))
+    stack.x_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + n[:-1]), n)]
+    stack.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
+    for name in ("lbx", "ubx", "lbg", "ubg"):
+        setattr(stack, name, np.concatenate([getattr(lv, name) for lv in levels]))
+    stack.bounds = bounds_dm(stack.lbx, stack.ubx, stack.lbg, stack.ubg)
+
+
+def split_levels(levels: list, v: np.ndarray) -> list:
+    """The flat stacked ``post`` output ``v`` as one ``PostValues`` per level."""
+    out, k = [], 0
+    for lv in levels:
+        n = sum(lv.post_sizes)
+        out.append(PostValues.split(v[k:k + n], lv.post_sizes))
+        k += n
+    return out
+
+
+class StackedNLP:
+    """Several resolutions of one scene in a single NLP (block-diagonal Hessian).
+
+    The levels share one parameter symbol and the stacked variables are the concatenation
+    of their symbols, so the NLP is one graph (a call node per level would cost 3× in
+    ``nlpsol`` construction and 20 % per solve).
+
+    Parameters
+    ----------
+    structures : list of Structure
+    ipopt : dict
+
+    Attributes
+    ----------
+    levels : list of RodNLP
+        One graph per resolution (no solver of their own).
+    post : casadi.Function
+        ``(x, p, lam_g)`` → the flat ``RodNLP.post`` outputs of every level, in order:
+        one call for all levels (split by ``post_values``).
+    """
+
+    def __init__(self, structures: list, ipopt: dict) -> None:
+        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
+        self.levels = [RodNLP(st, None, p=p) for st in structures]  # one shared p
+        stack_layout(self, self.levels)
+        # the stacked variables are the concatenation of the levels' own symbols (valid
+        # Function inputs): one graph, no call nodes, nothing copied
+        x = ca.vertcat(*[lv.x for lv in self.levels])
+        lam = ca.vertcat(*[lv.lam_g for lv in self.levels])
+        f = sum(lv.f for lv in self.levels)
+        g = ca.vertcat(*[lv.g for lv in self.levels])
+        self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": g},
+                                solver_options(ipopt))
+        self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
+
+    def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
+        """``PostValues`` of every level, by one CasADi call."""
+        return split_levels(self.levels, np.asarray(self.post(x, p, lam_g)).reshape(-1))

@@ -1,0 +1,7 @@
+"""The named boundary-value problems: the registry of problem files (``registry``; the
+files themselves ship in the top-level ``problems/`` folder, installed as
+``rodopt._problems``), the comparison of a result with its continuum reference
+(``compare``) and convergence tables over N (``convergence``).
+
+May import: ``rodopt.solve`` and below, and ``rodopt.references``.
+"""
