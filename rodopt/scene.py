@@ -10,7 +10,7 @@ moments in N m, distributed loads in N/m.  rodopt nondimensionalises internally 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Tuple, Union
 
 import numpy as np
@@ -270,6 +270,22 @@ class Scene:
         object.__setattr__(self, "loads", loads)
         self._check_supports()
 
+    @property
+    def anchor(self) -> np.ndarray:
+        """The point the scene is held at, (3,): the start support's position, else the
+        end's (one of them holds the rod)."""
+        held = self.start if not isinstance(self.start, Free) else self.end
+        return np.asarray(held.position)
+
+    def translated(self, offset) -> "Scene":
+        """The same scene moved by ``offset`` (3,): support positions shifted, nothing
+        else changed."""
+        d = np.asarray(offset, dtype=float)
+
+        def move(s):
+            return s if isinstance(s, Free) else replace(s, position=tuple(np.asarray(s.position) + d))
+        return Scene(self.rod, move(self.start), move(self.end), self.loads)
+
     def _check_supports(self) -> None:
         a, b, L = self.start, self.end, self.rod.length
         if not (_fixes_position(a) or _fixes_position(b)):
@@ -349,6 +365,15 @@ class Ring:
         n /= np.linalg.norm(n)
         object.__setattr__(self, "tangent", tuple(float(v) for v in t))
         object.__setattr__(self, "normal", tuple(float(v) for v in n))
+
+    @property
+    def anchor(self) -> np.ndarray:
+        """The first node of the initial circle, (3,)."""
+        return np.asarray(self.position)
+
+    def translated(self, offset) -> "Ring":
+        """The same ring moved by ``offset`` (3,)."""
+        return replace(self, position=tuple(np.asarray(self.position) + np.asarray(offset, dtype=float)))
 
     def polygon(self, N: int) -> tuple[np.ndarray, np.ndarray]:
         """Nodes (N+1, 3) of the regular N-gon of perimeter L (x_N = x_0) and the

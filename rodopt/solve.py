@@ -19,6 +19,53 @@ from .result import Result, Solution
 from .scene import Ring, Scene
 from .validate import choice, flag
 
+#: a scene held farther than this many rod lengths from the origin is solved relative to
+#: its anchor (at 1e15 L the digits of the shape are lost to cancellation in x₀ + Σ r t)
+FAR = 100.0
+
+
+def is_far(scene) -> bool:
+    """Whether ``scene`` is held far from the origin (see ``FAR``)."""
+    return float(np.max(np.abs(scene.anchor))) > FAR * scene.rod.length
+
+
+def dead_load_total(scene) -> np.ndarray:
+    """The resultant of the dead loads, (3,): end forces and the distributed loads × L."""
+    if isinstance(scene, Ring):
+        return np.zeros(3)
+    total = np.asarray(scene.start.force) + np.asarray(scene.end.force)
+    for q in scene.loads:
+        total = total + scene.rod.length * np.asarray(q.force_per_length)
+    return total
+
+
+def moved_initial(initial, d: np.ndarray):
+    """An initial guess moved by ``d`` (3,) with the scene (see ``solve``)."""
+    if initial is None or isinstance(initial, Solution):
+        return initial
+    if isinstance(initial, Result):
+        return replace(initial, positions=initial.positions + d)
+    if callable(initial):
+        def moved(s):
+            X = np.asarray(initial(s), dtype=float)
+            return X + d[: X.shape[-1]] if X.ndim == 2 else X
+        return moved
+    try:
+        X = np.asarray(initial, dtype=float)
+    except (TypeError, ValueError):
+        return initial  # initial_state reports it
+    return X + d[: X.shape[1]] if X.ndim == 2 and X.shape[1] in (2, 3) else initial
+
+
+def moved_result(res: Result, d: np.ndarray, scene) -> Result:
+    """``res`` of the scene moved by −d, moved back by ``d``: nodes shifted, and the work
+    of the dead loads (F·x, which depends on the origin) corrected by F_total·d."""
+    out = replace(res, positions=res.positions + d, energy=res.energy - float(dead_load_total(scene) @ d),
+                  scene=scene)
+    if "stability" in res.__dict__:  # already analysed: a translation does not change it
+        out.__dict__["stability"] = res.__dict__["stability"]
+    return out
+
 
 def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: str = "sin",
           clamp: Optional[str] = None, model: Optional[str] = None, initial=None,
@@ -76,6 +123,13 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
     choice("graph", graph, ("mx", "sx"))
     jit = flag("jit", jit)
+    if is_far(scene):
+        d = scene.anchor
+        res = solve(scene.translated(-d), N, length_mode=length_mode, variant=variant, clamp=clamp,
+                    model=model, initial=moved_initial(initial, -d), tol=tol, max_iter=max_iter,
+                    verbose=verbose, ipopt=ipopt, mesh_bound=mesh_bound, penalty=penalty,
+                    richardson=richardson, graph=graph, jit=jit)
+        return moved_result(res, d, scene)
     opts = ipopt_options(tol, max_iter, verbose, ipopt)
     st = structure_of(scene, N, length_mode=length_mode, variant=variant, clamp=clamp,
                       model=model, mesh_bound=mesh_bound, penalty=penalty)

@@ -26,7 +26,7 @@ from rodopt.nlp.assemble import Timing, assemble
 from rodopt.nlp.stability import to_scipy
 from rodopt.nlp.structure import scene_parameters
 from rodopt.scene import Scene
-from rodopt.solve import solve
+from rodopt.solve import is_far, moved_initial, moved_result, solve
 
 from .continuation import Branch, branch_of
 
@@ -61,6 +61,13 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         With ``message`` listing the folds found (parameter values).
     """
     t0 = time.perf_counter()
+    given = make_scene
+    d = given(start).anchor if is_far(given(start)) else None
+    if d is not None:  # far from the origin: follow the branch relative to the anchor
+        initial = moved_initial(initial, -d)
+
+        def make_scene(t):
+            return given(t).translated(-d)
     first = solve(make_scene(start), N, initial=initial, tol=tol, **solve_options)
     if not first.success:
         raise ValueError(f"the first point did not converge ({first.status}): {first.message}")
@@ -179,6 +186,8 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         message = f"stopped after {len(pts)} points: {exc}; folds at {folds}"
     if progress:
         print()
+    if d is not None:
+        pts = [(t, moved_result(r, d, given(t))) for t, r in pts]
     branch = branch_of(pts, complete, message, time.perf_counter() - t0, True)
     branch.folds = folds
     return branch

@@ -14,7 +14,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from rodopt.discrete.geometry import bishop_frames
+from rodopt.discrete.geometry import bishop_frames, transport
 from rodopt.result import Reaction, Result, Solution, Stability, Stats
 from rodopt.scene import Clamp, Free, Scene
 
@@ -83,10 +83,12 @@ def frames_of(scene: Scene, st: Structure, es: EdgeState, X: np.ndarray) -> np.n
     a, b = scene.start, scene.end
     if st.model == "planar":
         return planar_frames(t, scene)
-    # spatial: Bishop frame, rotated to meet the (single) clamp's director
-    fr = bishop_frames(X, a.director if isinstance(a, Clamp) else None)
+    # spatial: the Bishop frame that starts at the (single) clamp's director, carried by
+    # parallel transport from the clamp tangent onto the first edge (the twist-free frame,
+    # as the framed model's half-cell twist term makes it)
+    fr = bishop_frames(X, transport(a.director, np.asarray(a.tangent), t[0]) if isinstance(a, Clamp) else None)
     if isinstance(b, Clamp) and not isinstance(a, Clamp):
-        n = b.director
+        n = transport(b.director, np.asarray(b.tangent), t[-1])
         ang = math.atan2(float(np.dot(n, fr[-1, :, 2])), float(np.dot(n, fr[-1, :, 1])))
         c, s = math.cos(ang), math.sin(ang)
         d2 = c * fr[:, :, 1] + s * fr[:, :, 2]

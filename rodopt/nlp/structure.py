@@ -136,7 +136,7 @@ def scaled_parameters(scene: Scene) -> dict[str, np.ndarray]:
     Returns a dict of 3-vectors and scalars; unused entries are zero.
     """
     L, B = scene.rod.length, scene.rod.bending
-    fs, ms, qs = L * L / B, L / B, L**3 / B
+    fs, ms, qs = L * L / B, L / B, L * L * L / B
     z3 = np.zeros(3)
     p: dict[str, np.ndarray] = {"twist_ratio": np.array([scene.rod.twisting / B])}
     for tag, s in (("s", scene.start), ("e", scene.end)):
@@ -257,6 +257,20 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
     return structure
 
 
+def check_units(rod) -> None:
+    """The scale factors between the scene's units and the NLP's (forces B/L², moments
+    B/L, loads B/L³ and their inverses) must be representable doubles: a rod of length
+    1e-170 or 1e103 in units where B = 1 is refused rather than solved in overflow."""
+    L, B = rod.length, rod.bending
+    factors = {"L²/B": L * L / B, "L/B": L / B, "L³/B": L * L * L / B,
+               "B/L": B / L, "B/L²": B / L / L, "B/L³": B / L / L / L, "C/B": rod.twisting / B}
+    bad = [name for name, v in factors.items() if not (math.isfinite(v) and v > 0.0)]
+    if bad:
+        raise ValueError(f"Rod.length = {L:g} and Rod.bending = {B:g} (Rod.twisting = {rod.twisting:g}) "
+                         f"are too far apart for double precision: the scale factor(s) {', '.join(bad)} "
+                         "overflow or underflow; express the scene in units nearer the rod's size")
+
+
 def check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
     """Checks that need N or the scaled numbers, before IPOPT runs."""
     if not np.all(np.isfinite(p)):
@@ -305,6 +319,7 @@ def check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
 
 def scene_parameters(scene, st: Structure) -> np.ndarray:
     """The flat, nondimensional parameter vector of ``scene`` at ``st``, checked."""
+    check_units(scene.rod)
     p = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
                            else scaled_parameters(scene))
     check_scene_numbers(scene, st, p)
