@@ -229,6 +229,18 @@ class Result:
         return self.analyse(self.solution)
 
     @property
+    def arclengths(self) -> np.ndarray:
+        """Arc length of each node, (N+1,), in length units: ``i·L/N`` with equal edges
+        (exactly, also for a Richardson result, whose extrapolated chords are unequal),
+        else the polygon's cumulative length scaled to ``L``."""
+        L = self.scene.rod.length
+        if self.stats.length_mode == "equal":
+            return np.linspace(0.0, L, len(self.positions))
+        seg = np.linalg.norm(np.diff(self.positions, axis=0), axis=1)
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        return s * (L / s[-1])
+
+    @property
     def tip(self) -> np.ndarray:
         """Position of the last node, (3,)."""
         return self.positions[-1]

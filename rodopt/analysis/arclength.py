@@ -21,9 +21,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
-from rodopt.nlp import status as st_
 from rodopt.nlp.assemble import Timing, assemble
 from rodopt.nlp.stability import to_scipy
+from rodopt.nlp.status import make as make_status
 from rodopt.nlp.structure import scene_parameters
 from rodopt.scene import Scene
 from rodopt.solve import is_far, moved_initial, moved_result, solve
@@ -163,7 +163,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
                     folds.append(0.5 * (t + z[-1]))  # unrefined: midpoint of the bracket
             x, lam, t, tau = z[:n], z[n:n + m], float(z[-1]), new_tau
             scene = make_scene(t)
-            res_t = assemble(scene, st, nlp, params(t), x, lam, st_.make("converged"),
+            res_t = assemble(scene, st, nlp, params(t), x, lam, make_status("converged"),
                              {"iter_count": it}, Timing(reused=True, warm=True))
             _ = res_t.stability
             pts.append((t, res_t))

@@ -67,20 +67,6 @@ def twist_half_cell(dphi, r):
     return dphi**2 / (0.5 * r)
 
 
-def penalty(X: np.ndarray, length: float, alpha: float, beta: float) -> float:
-    """The paper's soft penalty ``N^α |λ − 1| + N^β max_i r_i`` (lengths in units of L)."""
-    r = geometry.lengths(X) / length
-    N = len(r)
-    return float(N**alpha * abs(r.sum() - 1.0) + N**beta * r.max())
-
-
-def hard_penalty_satisfied(X: np.ndarray, length: float, alpha: float, beta: float) -> bool:
-    """The paper's hard penalty: ``|λ − 1| < N^−α`` and ``max_i r_i ≤ N^−β`` (units of L)."""
-    r = geometry.lengths(X) / length
-    N = len(r)
-    return bool(abs(r.sum() - 1.0) < N**-alpha and r.max() <= N**-beta)
-
-
 @dataclass(frozen=True)
 class DiscreteEnergy:
     """The discrete energy of a framed polygon.

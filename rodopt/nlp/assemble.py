@@ -19,8 +19,9 @@ from rodopt.result import Reaction, Result, Solution, Stability, Stats
 from rodopt.scene import Clamp, Free, Scene
 
 from . import stability as stab
-from . import status as st_
 from .state import EdgeState
+from .status import Status
+from .status import make as make_status
 from .structure import Structure, param_slices
 
 #: constraint violation (units of L) above which a point is never reported as a success
@@ -57,18 +58,18 @@ def violation(nlp, x: np.ndarray, g: np.ndarray) -> float:
     return max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
 
 
-def checked_status(status: st_.Status, finite: bool, viol: float,
-                   residual: tuple = (0.0, 0.0, 0.0)) -> st_.Status:
+def checked_status(status: Status, finite: bool, viol: float,
+                   residual: tuple = (0.0, 0.0, 0.0)) -> Status:
     """``status`` unless IPOPT's success is contradicted by NaN, by the constraints or by
     stationarity (``residual``: ``stationarity(...)``)."""
     if status.success and not finite:
-        return st_.make("invalid_number", "the solution contains NaN", status.ipopt)
+        return make_status("invalid_number", "the solution contains NaN", status.ipopt)
     if status.success and viol > FEASIBILITY_TOL:
-        return st_.make("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
+        return make_status("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
                         status.ipopt)
     r, force, roundoff = residual
     if status.success and r > STATIONARITY_RTOL * force + roundoff:
-        return st_.make("not_stationary", f"residual {r:.2e} per unit length against forces up to "
+        return make_status("not_stationary", f"residual {r:.2e} per unit length against forces up to "
                         f"{force:.2e} (B/L² units)", status.ipopt)
     return status
 
@@ -165,7 +166,7 @@ class Timing:
     warm: bool = False
 
 
-def make_stats(st: Structure, nlp, status: st_.Status, ipstats: dict, timing: Timing, viol: float,
+def make_stats(st: Structure, nlp, status: Status, ipstats: dict, timing: Timing, viol: float,
                extra: Optional[dict] = None) -> Stats:
     extra = dict(extra or {})
     if getattr(nlp, "origin", None):  # a compiled NLP (rodopt.nlp.compiled)
@@ -202,7 +203,7 @@ def analyse_solution(sol: Solution) -> Stability:
     return stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
 
 
-def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: st_.Status,
+def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: Status,
              post=None) -> tuple:
     """rodopt's own check of an IPOPT point: ``(status, post, violation, finite)``;
     ``post`` is None where ``x`` is not finite, ``finite`` says whether the point and its
@@ -221,7 +222,7 @@ def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: st_.S
 
 
 def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.ndarray,
-             status: st_.Status, ipstats: dict, timing: Timing, post=None,
+             status: Status, ipstats: dict, timing: Timing, post=None,
              message: str = "",
              analyse: Optional[Callable[[Solution], Stability]] = analyse_solution) -> Result:
     """The ``Result`` of the NLP point ``x`` (with multipliers ``lam_g``) under parameters

@@ -186,7 +186,7 @@ def end_points(st: Structure, V: dict, P: dict, dirs: Directions, r) -> tuple:
     return x0, x0 + ca.sum2(ca.repmat(r, dim, 1) * dirs.T[:dim, :])
 
 
-def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, lam) -> tuple:
+def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio) -> tuple:
     """``(E_bend, E_twist)`` in units of B/L: the paper's Bend_i and Tor_i summed over the
     interior nodes, the half cells of node clamps (and of a moment-loaded free end), and
     the closure node of a ring."""
@@ -213,7 +213,7 @@ def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, lam) ->
         # bending term (otherwise the last half edge is straight and the energy is only
         # first order); the moment works on the ghost angle (``load_work``)
         bend += en.bend_half_cell(ca.cos(V["theta_end"] - dirs.theta[:, -1]), r[:, -1], st.variant)
-    E_bend = 0.5 * lam**3 * bend
+    E_bend = 0.5 * ratio**3 * bend
     if not framed:
         return E_bend, 0.0
     D = dirs.D
@@ -224,7 +224,7 @@ def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, lam) ->
     if ring:
         m_close = geometry.frame_twist(T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
         tw += en.twist_node(m_close, r[:, -1], r[:, 0])
-    return E_bend, 0.5 * P["twist_ratio"] * lam * tw
+    return E_bend, 0.5 * P["twist_ratio"] * ratio * tw
 
 
 def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows: _Rows):
@@ -262,7 +262,7 @@ def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
     return slice(u0, len(rows))
 
 
-def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, lam, xN,
+def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, xN,
                         rows: _Rows):
     """The end support's position, a ring's gauge and the length rows; returns the
     penalty mode's extra objective (0 otherwise)."""
@@ -283,7 +283,7 @@ def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, la
     elif st.length_mode == "penalty":
         alpha, beta = st.penalty
         s, mx = V["slack_len"], V["slack_max"]
-        rows.add(ca.vertcat(lam - ca.sum2(r), lam - 1.0 - s, 1.0 - lam - s, (r - mx).T), 3 + N,
+        rows.add(ca.vertcat(ratio - ca.sum2(r), ratio - 1.0 - s, 1.0 - ratio - s, (r - mx).T), 3 + N,
                  lb=[0.0, -np.inf, -np.inf] + [-np.inf] * N, ub=[0.0] * (3 + N))
         return 0.5 * (N**alpha * s + N**beta * mx)
     return 0.0
@@ -323,12 +323,12 @@ class RodNLP:
 
         rows = _Rows()
         dirs = edge_directions(st, V, P)
-        r, lam = edge_lengths(st, V)
+        r, ratio = edge_lengths(st, V)
         x0, xN = end_points(st, V, P, dirs, r)
-        E_bend, E_twist = elastic_energy(st, V, P, dirs, r, lam)
+        E_bend, E_twist = elastic_energy(st, V, P, dirs, r, ratio)
         W = load_work(st, V, P, dirs, r, x0, xN, rows)
         self.unit_rows = unit_constraints(st, dirs, rows)
-        extra = support_constraints(st, V, P, dirs, r, lam, xN, rows)
+        extra = support_constraints(st, V, P, dirs, r, ratio, xN, rows)
         self.f = f = E_bend + E_twist - W + extra
 
         self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)

@@ -11,7 +11,8 @@ import numpy as np
 
 from rodopt.validate import finite_scalar, flag
 
-from . import status as st_
+from .status import from_ipopt
+from .status import make as make_status
 
 #: nlpsol options of every rodopt solver: rodopt computes ∂L/∂p itself (the reactions),
 #: so CasADi's lam_p/lam_x post-computation is skipped
@@ -73,12 +74,12 @@ def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple:
         out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
     except RuntimeError as exc:
         ipstats = nlp.solver.stats()
-        status = st_.make("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
+        status = make_status("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
         return np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con), ipstats, status
     ipstats = nlp.solver.stats()
     # outputs: x, f, g, lam_x, lam_g, lam_p (ca.nlpsol_out())
     return (out[0].full().reshape(-1), out[4].full().reshape(-1), ipstats,
-            st_.from_ipopt(ipstats.get("return_status", "unknown")))
+            from_ipopt(ipstats.get("return_status", "unknown")))
 
 
 def guarded_build(make: Callable[[], T]) -> T:

@@ -34,7 +34,6 @@ import numpy as np
 from rodopt.discrete.geometry import frame_twists
 from rodopt.result import Result, Solution, Stability, Verdict
 
-from . import status as st_
 from .assemble import (
     Timing,
     analyse_solution,
@@ -49,6 +48,7 @@ from .assemble import (
 from .cache import get_stacked
 from .guess import default_states, initial_state, resampled, state_from_curve
 from .ipopt import guarded_build, run_solver
+from .status import make as make_status
 
 #: levels whose difference exceeds this × ψ² (see the module docstring) are on two branches
 BRANCH_FACTOR = 1.0
@@ -166,7 +166,7 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
             mismatch = branch_mismatch(shapes, posts, L)
         if mismatch is not None:
             return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
-                            st_.make("mixed_branches", mismatch, status.ipopt), ipstats, timing,
+                            make_status("mixed_branches", mismatch, status.ipopt), ipstats, timing,
                             post=posts[0], message=f"richardson levels N = {levels}")
 
     scale = B / L

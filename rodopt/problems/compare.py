@@ -35,24 +35,11 @@ class Comparison:
         return asdict(self)
 
 
-def node_arclengths(positions: np.ndarray, length: float) -> np.ndarray:
-    """Arc length of each node along the polygon, scaled to the rod length (N+1,)."""
-    seg = np.linalg.norm(np.diff(positions, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    return s * (length / s[-1])
-
-
 def compare(result, reference) -> Comparison:
     """Errors of ``result`` (a ``Result``) against ``reference`` (a continuum solution
     with ``energy``, ``shape(s)``, ``tip`` and ``reactions``)."""
     L, B = result.scene.rod.length, result.scene.rod.bending
-    if result.stats.length_mode == "equal":
-        # node i sits at arc length i·L/N: exactly for a Richardson result (whose
-        # extrapolated polygon has unequal chords), to FEASIBILITY_TOL otherwise
-        s = np.linspace(0.0, L, len(result.positions))
-    else:
-        s = node_arclengths(result.positions, L)
-    u = np.asarray(reference.shape(s))
+    u = np.asarray(reference.shape(result.arclengths))
     shape_err = float(np.max(np.linalg.norm(result.positions - u, axis=1)))
     tip_err = float(np.linalg.norm(result.positions[-1] - np.asarray(reference.tip)))
     e_err = float(abs(result.energy - reference.energy))

@@ -28,16 +28,10 @@ import numpy as np
 
 from .atomic import atomic_open
 
-__all__ = ["node_frames", "node_arclength", "to_csv", "to_npz", "to_vtp", "write", "FORMATS"]
+__all__ = ["node_frames", "to_csv", "to_npz", "to_vtp", "write", "FORMATS"]
 
 FORMATS = ("csv", "npz", "vtp")
 PathLike = Union[str, "os.PathLike[str]"]
-
-
-def node_arclength(result) -> np.ndarray:
-    """Cumulative polygon length at each node, (N+1,), in length units."""
-    X = np.asarray(result.positions, float)
-    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
 
 
 def _midpoint_frame(Fa: np.ndarray, Fb: np.ndarray) -> np.ndarray:
@@ -110,7 +104,7 @@ def _rows(result) -> tuple[list[str], np.ndarray]:
     X = np.asarray(result.positions, float)
     Fn = node_frames(result)
     cols = ["s", "x", "y", "z"] + [f"{v}_{c}" for v in ("t", "d2", "d3") for c in "xyz"]
-    data = np.column_stack([node_arclength(result), X, Fn[:, :, 0], Fn[:, :, 1], Fn[:, :, 2]])
+    data = np.column_stack([result.arclengths, X, Fn[:, :, 0], Fn[:, :, 1], Fn[:, :, 2]])
     return cols, data
 
 
@@ -150,7 +144,7 @@ def to_npz(result, path: PathLike) -> Path:
         "positions": np.asarray(result.positions, float),
         "frames": np.asarray(result.frames, float),
         "node_frames": node_frames(result),
-        "s": node_arclength(result),
+        "s": result.arclengths,
         "energy": np.float64(result.energy),
         "bending_energy": np.float64(result.bending_energy),
         "twist_energy": np.float64(result.twist_energy),
@@ -201,7 +195,7 @@ def to_vtp(result, path: PathLike) -> Path:
         _data_array("tangent", Fn[:, :, 0], 3),
         _data_array("d2", Fn[:, :, 1], 3),
         _data_array("d3", Fn[:, :, 2], 3),
-        _data_array("arc_length", node_arclength(result), 1),
+        _data_array("arc_length", result.arclengths, 1),
     ])
     fd = "\n".join([
         _data_array("energy", np.array([result.energy], float), 1, indent="      "),
