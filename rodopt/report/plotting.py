@@ -13,14 +13,15 @@ follows the file suffix (``.png`` by default, ``.pdf``, ``.svg`` ...).
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Optional, Sequence
+import zlib
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
 from .branch_plot import plot_branch
 from .figure import new_figure, save_figure
 
-__all__ = ["plot_result", "plot_convergence", "plot_branch", "plot_speed_vs_error"]
+__all__ = ["plot_result", "plot_convergence", "plot_branch", "plot_speed_vs_error", "series_styles"]
 
 #: frames are drawn at about this many evenly spaced edges
 FRAME_COUNT = 12
@@ -264,9 +265,70 @@ def plot_convergence(table, path=None, title: Optional[str] = None):
     return fig
 
 
+#: rodopt's own variants: solid lines, filled markers, one family of blues (5 colours ×
+#: 9 markers, distinct for up to 45 series)
+OURS_COLORS = ("#08306b", "#2171b5", "#4eb3d3", "#006d6a", "#6a51a3")
+OURS_MARKERS = "osD^vph<>"
+#: peers: dashed lines, hollow markers, greys and warm colours (4 × 7: up to 28 series)
+PEER_COLORS = ("0.15", "#d95f02", "0.55", "#a50f15")
+PEER_MARKERS = "osD^vPX"
+
+
+def is_rodopt_label(label: str) -> bool:
+    """Whether a series label names one of rodopt's own variants (``"rodopt ..."``)
+    rather than a peer code; the default of ``plot_speed_vs_error(ours=...)``."""
+    return label.startswith("rodopt")
+
+
+def series_styles(labels: Sequence[str], ours: Callable[[str], bool] = is_rodopt_label) -> dict:
+    """A line style for each label, distinct within ``labels`` and deterministic per label.
+
+    rodopt's variants (``ours(label)`` true) get solid lines with filled markers in
+    ``OURS_COLORS``, peers dashed lines with hollow markers in ``PEER_COLORS``.  Each
+    label's preferred (colour, marker) slot is fixed by a CRC-32 of the label (stable
+    across processes and row orders); when two labels of the same figure want the same
+    slot, the later one in sorted order takes the next free slot.  Beyond 45 rodopt
+    series or 28 peers the slots repeat.
+
+    Parameters
+    ----------
+    labels : sequence of str
+    ours : callable, optional
+        ``ours(label) -> bool``: is this one of rodopt's variants?
+
+    Returns
+    -------
+    dict
+        ``label -> {"color", "marker", "linestyle", "markerfacecolor"}`` (keyword
+        arguments of ``Axes.plot``).
+    """
+    out: dict[str, dict] = {}
+    taken: dict[bool, set] = {True: set(), False: set()}
+    for label in sorted(set(labels)):
+        mine = bool(ours(label))
+        colors, markers = (OURS_COLORS, OURS_MARKERS) if mine else (PEER_COLORS, PEER_MARKERS)
+        n = len(colors) * len(markers)  # coprime lengths: slot k -> (k % colours, k % markers) is 1:1
+        k = zlib.crc32(label.encode()) % n
+        for step in range(n):
+            if (k + step) % n not in taken[mine]:
+                k = (k + step) % n
+                break
+        taken[mine].add(k)
+        color = colors[k % len(colors)]
+        out[label] = {"color": color, "marker": markers[k % len(markers)],
+                      "linestyle": "-" if mine else "--",
+                      "markerfacecolor": color if mine else "none"}
+    return out
+
+
 def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Optional[str] = None,
-                        xlabel: str = "total time [s]", ylabel: str = "error"):
+                        xlabel: str = "total time [s]", ylabel: str = "error",
+                        ours: Callable[[str], bool] = is_rodopt_label):
     """Log-log error against time, one series per ``label`` (a variant, a peer code ...).
+
+    Every series has its own (colour, marker, line style), fixed by its label
+    (``series_styles``): rodopt's variants solid with filled markers in blues, peers
+    dashed with hollow markers in greys and warm colours.
 
     Parameters
     ----------
@@ -277,6 +339,9 @@ def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Opt
         points are joined in order of increasing time.
     path : str or path-like, optional
     title, xlabel, ylabel : str, optional
+    ours : callable, optional
+        ``ours(label) -> bool``: is the series one of rodopt's variants (default: the
+        label starts with ``"rodopt"``)?  The others are drawn as peers.
 
     Returns
     -------
@@ -296,18 +361,18 @@ def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Opt
         groups.setdefault(str(row["label"]), []).append((t, e, row.get("N")))
     if not groups:
         raise ValueError("rows is empty")
+    styles = series_styles(list(groups), ours)
     fig = new_figure((6.4, 4.8))
     ax = fig.add_subplot()
-    markers = "osD^v<>ph*"
     drawn = 0
-    for k, (label, pts) in enumerate(groups.items()):
+    for label, pts in groups.items():
         pts = sorted(((t, e, n) for t, e, n in pts if math.isfinite(t) and math.isfinite(e)
                       and t > 0 and e > 0), key=lambda r: r[0])
         if not pts:
             continue
         t = np.array([r[0] for r in pts])
         e = np.array([r[1] for r in pts])
-        line, = ax.loglog(t, e, "-", marker=markers[k % len(markers)], ms=5, label=label)
+        line, = ax.loglog(t, e, ms=5, mew=1.2, label=label, **styles[label])
         drawn += 1
         for ti, ei, n in pts:
             if n is not None:
@@ -326,4 +391,3 @@ def plot_speed_vs_error(rows: Sequence[Mapping[str, Any]], path=None, title: Opt
     ax.grid(True, which="both", lw=0.4, alpha=0.5)
     save_figure(fig, path)
     return fig
-
