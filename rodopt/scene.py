@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Optional, Tuple, Union
+from typing import Callable, Optional, Tuple, Union
 
 import numpy as np
 
@@ -22,29 +22,125 @@ from .validate import choice, finite_scalar, vector3
 Vec3 = Tuple[float, float, float]
 
 
+#: points at which a callable natural shape is sampled to validate it and classify the
+#: scene (a component that is zero there is taken as zero everywhere)
+NATURAL_SAMPLES = 65
+
+
+def _natural_curvature(value, L: float):
+    """A constant pair (κ̂2, κ̂3) as a tuple, or a callable checked on sample points."""
+    if callable(value):
+        s = np.linspace(0.0, L, NATURAL_SAMPLES)
+        try:
+            k = np.asarray(value(s), dtype=float)
+        except Exception as exc:  # a user callable: say which field failed, and how
+            raise ValueError(f"Rod.natural_curvature: calling it on arc lengths s (shape "
+                             f"({NATURAL_SAMPLES},)) failed: {exc}") from None
+        if k.shape != (NATURAL_SAMPLES, 2) or not np.all(np.isfinite(k)):
+            raise ValueError("Rod.natural_curvature must map arc lengths s (n,) to finite (κ̂2, κ̂3) "
+                             f"values of shape (n, 2); got shape {k.shape}")
+        return value
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
+        raise ValueError("Rod.natural_curvature must be a pair (κ̂2, κ̂3) in the material frame "
+                         f"(1/length) or a callable s -> (n, 2); got the single number {value!r}")
+    v = vector3("Rod.natural_curvature", value) if np.size(value) == 2 else None
+    if v is None:
+        raise ValueError(f"Rod.natural_curvature must be a pair (κ̂2, κ̂3), got {value!r}")
+    return (v[0], v[1])
+
+
+def _natural_twist(value, L: float):
+    if callable(value):
+        s = np.linspace(0.0, L, NATURAL_SAMPLES)
+        try:
+            k = np.asarray(value(s), dtype=float)
+        except Exception as exc:  # a user callable: say which field failed, and how
+            raise ValueError(f"Rod.natural_twist: calling it on arc lengths s failed: {exc}") from None
+        if k.shape != (NATURAL_SAMPLES,) or not np.all(np.isfinite(k)):
+            raise ValueError("Rod.natural_twist must map arc lengths s (n,) to finite values (n,); "
+                             f"got shape {k.shape}")
+        return value
+    return finite_scalar("Rod.natural_twist", value)
+
+
 @dataclass(frozen=True)
 class Rod:
-    """An inextensible, unshearable rod with an isotropic cross-section.
+    """An inextensible, unshearable rod, possibly anisotropic and naturally curved.
+
+    The section's principal axes are the material directors d2 and d3 = t × d2 (d2 is
+    a clamp's ``normal``, turned by its ``turns``).  The energy is
+    ``½∫ B2(κ2 − κ̂2)² + B3(κ3 − κ̂3)² + C(τ − τ̂)² ds`` with the Darboux vector
+    ``u = κ2 d2 + κ3 d3 + τ t`` (``d' = u × d``, so ``t' = κ3 d2 − κ2 d3``).  In a planar
+    scene with d2 = +z, ``κ2 = θ'``: positive κ̂2 curls the rod counter-clockwise.
 
     Parameters
     ----------
     length : float
         Rest length ``L`` (> 0), e.g. in m.
-    bending : float
-        Bending stiffness ``B = EI`` (> 0), e.g. in N m².
+    bending : float or (float, float)
+        Bending stiffness ``B = EI`` (> 0), e.g. in N m², or the principal pair
+        ``(B2, B3)`` about d2 and d3.  Stored as a float when isotropic.
     twisting : float
         Twist stiffness ``C = GJ`` (> 0), e.g. in N m².  Only used by scenes that
         carry twist.
+    natural_curvature : (float, float) or callable
+        ``(κ̂2, κ̂3)`` in 1/length, constant, or a callable ``s -> (len(s), 2)`` of arc
+        length (e.g. ``np.interp`` of values per edge).
+    natural_twist : float or callable
+        ``τ̂`` in rad/length, constant or a callable ``s -> (len(s),)``.
     """
 
     length: float = 1.0
-    bending: float = 1.0
+    bending: Union[float, Tuple[float, float]] = 1.0
     twisting: float = 1.0
+    natural_curvature: Union[Tuple[float, float], Callable] = (0.0, 0.0)
+    natural_twist: Union[float, Callable] = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "length", finite_scalar("Rod.length", self.length, positive=True))
-        object.__setattr__(self, "bending", finite_scalar("Rod.bending", self.bending, positive=True))
-        object.__setattr__(self, "twisting", finite_scalar("Rod.twisting", self.twisting, positive=True))
+        set_ = object.__setattr__
+        set_(self, "length", finite_scalar("Rod.length", self.length, positive=True))
+        b = self.bending
+        if isinstance(b, (tuple, list, np.ndarray)):
+            if len(b) != 2:
+                raise ValueError(f"Rod.bending must be a number B or a pair (B2, B3), got {b!r}")
+            pair = (finite_scalar("Rod.bending[0] (B2)", b[0], positive=True),
+                    finite_scalar("Rod.bending[1] (B3)", b[1], positive=True))
+            set_(self, "bending", pair[0] if pair[0] == pair[1] else pair)
+        else:
+            set_(self, "bending", finite_scalar("Rod.bending", b, positive=True))
+        set_(self, "twisting", finite_scalar("Rod.twisting", self.twisting, positive=True))
+        set_(self, "natural_curvature", _natural_curvature(self.natural_curvature, self.length))
+        set_(self, "natural_twist", _natural_twist(self.natural_twist, self.length))
+
+    @property
+    def B2(self) -> float:
+        """Bending stiffness about d2."""
+        return self.bending[0] if isinstance(self.bending, tuple) else self.bending
+
+    @property
+    def B3(self) -> float:
+        """Bending stiffness about d3."""
+        return self.bending[1] if isinstance(self.bending, tuple) else self.bending
+
+    @property
+    def isotropic(self) -> bool:
+        return not isinstance(self.bending, tuple)
+
+    @property
+    def straight(self) -> bool:
+        """No natural curvature and no natural twist."""
+        return (not callable(self.natural_curvature) and not any(self.natural_curvature)
+                and not callable(self.natural_twist) and self.natural_twist == 0.0)
+
+    def natural_at(self, s: np.ndarray) -> np.ndarray:
+        """``(κ̂2, κ̂3, τ̂)`` at arc lengths ``s`` (n,), shape (3, n), physical units."""
+        s = np.asarray(s, dtype=float)
+        k = self.natural_curvature
+        kk = (np.asarray(k(s), dtype=float).T if callable(k)
+              else np.outer(np.asarray(k, dtype=float), np.ones(len(s))))
+        t = self.natural_twist
+        tau = np.asarray(t(s), dtype=float) if callable(t) else np.full(len(s), float(t))
+        return np.vstack([kk, tau[None, :]])
 
     @classmethod
     def circular(cls, length: float, radius: float, youngs_modulus: float,

@@ -12,8 +12,9 @@ from rodopt.nlp.assemble import Timing, assemble
 from rodopt.nlp.cache import get_nlp
 from rodopt.nlp.guess import initial_state, retwist, ring_state
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
+from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import solve_levels
-from rodopt.nlp.structure import check_edge_clamp_reach, scene_parameters, structure_of
+from rodopt.nlp.structure import structure_of
 
 from .result import Result, Solution
 from .scene import Ring, Scene
@@ -147,7 +148,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
             check_edge_clamp_reach(scene, level)
         if isinstance(initial, Solution):
             raise ValueError("initial: a predicted NLP point seeds a single solve, not Richardson levels")
-        return solve_levels(scene, sts, p, initial, opts, jit)
+        return solve_levels(scene, sts, stacked_parameters(scene, sts), initial, opts, jit)
     t0 = time.perf_counter()
     nlp, reused = guarded_build(lambda: get_nlp(st, opts, graph, jit))
     build = 0.0 if reused else time.perf_counter() - t0

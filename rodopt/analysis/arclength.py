@@ -22,9 +22,9 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
 from rodopt.nlp.assemble import Timing, assemble
+from rodopt.nlp.parameters import scene_parameters
 from rodopt.nlp.stability import to_scipy
 from rodopt.nlp.status import make as make_status
-from rodopt.nlp.structure import scene_parameters
 from rodopt.scene import Scene
 from rodopt.solve import is_far, moved_initial, moved_result, solve
 

@@ -9,20 +9,23 @@ CasADi call (``RodNLP.post``).  The Richardson driver uses the same pieces per l
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional
 
 import numpy as np
 
 from rodopt.discrete.geometry import bishop_frames, transport
-from rodopt.result import Reaction, Result, Solution, Stability, Stats
-from rodopt.scene import Clamp, Free, Scene
+from rodopt.result import Reaction, Result, Solution, Stability, Stats, Verdict
+from rodopt.scene import Clamp, Free, Ring, Scene
 
 from . import stability as stab
+from .build import RodNLP
+from .cache import cached
+from .parameters import bending_scale, param_slices, scene_parameters
 from .state import EdgeState
 from .status import Status
 from .status import make as make_status
-from .structure import Structure, param_slices
+from .structure import Structure
 
 #: constraint violation (units of L) above which a point is never reported as a success
 FEASIBILITY_TOL = 1e-7
@@ -199,8 +202,43 @@ def level_shape(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, x0: np.
 
 
 def analyse_solution(sol: Solution) -> Stability:
-    """The stability analysis of a solved point (handed to its Result)."""
+    """The stability analysis of a solved point (handed to its Result): in its own model,
+    or — for a planar solution of an anisotropic or naturally curved rod — against every
+    perturbation, in and out of the plane (``analyse_lateral``)."""
+    st, scene = sol.structure, sol.scene
+    if (st.model == "planar" and scene is not None and not isinstance(scene, Ring)
+            and not st.end_moment and not (scene.rod.isotropic and scene.rod.straight)):
+        return analyse_lateral(sol)
     return stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
+
+
+#: a planar point whose lift is not stationary in the framed model beyond this
+#: (relative) is not analysed there
+LIFT_TOL = 1e-6
+
+
+def analyse_lateral(sol: Solution) -> Stability:
+    """Stability of a planar solution in the framed model (tangents and directors as
+    variables): a strip bent in its stiff plane is unstable past lateral–torsional
+    buckling although every in-plane perturbation raises its energy.  The planar point
+    is lifted (directors from the planar frames), its framed multipliers found by least
+    squares (it is a KKT point of the framed NLP by symmetry), and the framed reduced
+    Hessian analysed.  Eigenvalues are in the framed scale (B = B2, L = 1)."""
+    scene, st = sol.scene, sol.structure
+    fst = replace(st, model="framed", natural=not scene.rod.straight, anisotropic=not scene.rod.isotropic)
+    fnlp, _ = cached(("lateral", fst), lambda: RodNLP(fst, None))
+    es = sol.nlp.unpack(sol.x, sol.p)
+    frames = frames_of(scene, st, es, es.positions * scene.rod.length)
+    lifted = EdgeState(dirs=es.dirs, d2=frames[:, :, 1], r=es.r, x0=es.x0, sigma=es.sigma)
+    p = scene_parameters(scene, fst)
+    x = fnlp.pack(lifted)
+    lam, residual = stab.kkt_multipliers(fnlp, x, p)
+    if residual > LIFT_TOL:
+        base = stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
+        return replace(base, verdict=Verdict.UNKNOWN if base.verdict is Verdict.STABLE else base.verdict,
+                       reason=f"in-plane verdict only: the lifted point is not stationary in the framed "
+                              f"model (relative residual {residual:.2e})")
+    return stab.analyse(fnlp, x, p, lam)
 
 
 def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: Status,
@@ -228,7 +266,7 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
     """The ``Result`` of the NLP point ``x`` (with multipliers ``lam_g``) under parameters
     ``p``, checked in rodopt's own terms (``evaluate``); ``post``: ``nlp.post_values(x,
     p, lam_g)`` if already evaluated; ``message`` is put before the status message."""
-    L, B = scene.rod.length, scene.rod.bending
+    L, B = scene.rod.length, bending_scale(scene, st.model)
     status, post, viol, finite = evaluate(nlp, x, p, lam_g, status, post)
     N = st.N
     if finite:

@@ -31,8 +31,9 @@ from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
 from .ipopt import bounds_dm, solver_options
+from .parameters import FIXED_SIZE, natural_size, param_slices
 from .state import EdgeState
-from .structure import PARAM_SIZES, Structure, param_slices
+from .structure import Structure
 
 
 class PostValues(NamedTuple):
@@ -186,10 +187,35 @@ def end_points(st: Structure, V: dict, P: dict, dirs: Directions, r) -> tuple:
     return x0, x0 + ca.sum2(ca.repmat(r, dim, 1) * dirs.T[:dim, :])
 
 
-def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio) -> tuple:
+def _bend_projections(ta, da, tb, db):
+    """``(κ·m2, κ·m3)·T`` at a node between frames (ta, da) and (tb, db): the discrete
+    curvature binormal ``2 sin(ψ/2) (ta × tb)/|ta × tb|`` (the magnitude of the paper's
+    sin² measure) on the averaged directors m2 = (da + db)/2, m3 = (ta × da + tb × db)/2."""
+    kb = ca.cross(ta, tb) * ca.sqrt(2.0 / (1.0 + ca.sum1(ta * tb)))
+    m2 = 0.5 * (da + db)
+    m3 = 0.5 * (ca.cross(ta, da) + ca.cross(tb, db))
+    return ca.sum1(kb * m2), ca.sum1(kb * m3)
+
+
+def _shape_terms(k2T, k3T, T, K2, K3, beta, anisotropic: bool, natural: bool):
+    """Anisotropy and natural curvature at nodes of weight ``T`` (units B2/L), with
+    ``k2T, k3T`` the curvature components times T: the exact expansion of
+    ``½ T [(κ2 − κ̂2)² + β(κ3 − κ̂3)²]`` minus the paper's ``½ T |κ|²``."""
+    out = 0.0
+    if anisotropic:
+        out += 0.5 * (beta - 1.0) * ca.sum2(k3T * k3T / T)
+    if natural:
+        out += ca.sum2(-K2 * k2T - beta * K3 * k3T + 0.5 * T * (K2 * K2 + beta * K3 * K3))
+    return out
+
+
+def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, K=None) -> tuple:
     """``(E_bend, E_twist)`` in units of B/L: the paper's Bend_i and Tor_i summed over the
     interior nodes, the half cells of node clamps (and of a moment-loaded free end), and
-    the closure node of a ring."""
+    the closure node of a ring; with ``K`` (the natural shape at the nodes, (N+1) × 3:
+    κ̂2, κ̂3, τ̂) and anisotropy (``P["bend_ratio"]`` = B3/B2) the exact expansion of
+    ``½ Σ T [(κ2 − κ̂2)² + β(κ3 − κ̂3)²] + ½ C Σ (m − τ̂ T)²/T`` around the paper's terms,
+    which it leaves unchanged (so κ̂ = τ̂ = 0, β = 1 is the paper's energy exactly)."""
     N, planar, framed = st.N, st.model == "planar", st.model == "framed"
     T = dirs.T
     bend = ca.sum2(en.bend_node(dirs.cos_int, r[:, :-1], r[:, 1:], st.variant))
@@ -197,34 +223,73 @@ def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio) 
     if ring:  # closure node between edge N and edge 1
         bend += en.bend_node(ca.dot(T[:, -1], T[:, 0]), r[:, -1], r[:, 0], st.variant)
     tw = 0.0
+    shape = 0.0  # the natural-shape and anisotropy terms
+    Tn = 0.5 * (r[:, :-1] + r[:, 1:])  # interior node weights, 1 × (N−1)
+    K2 = K3 = Kt = None
+    if K is not None:
+        K2, K3, Kt = K[:, 0].T, K[:, 1].T, K[:, 2].T  # 1 × (N+1)
+    beta = P["bend_ratio"] if st.anisotropic else 1.0
+    if planar and K is not None:  # in-plane natural curvature at the interior nodes
+        shape += ca.sum2(-2.0 * ca.sin(0.5 * (dirs.theta[:, 1:] - dirs.theta[:, :-1])) * K2[:, 1:N]
+                         + 0.5 * Tn * K2[:, 1:N] ** 2)
     for tag, kind, form in (("s", st.start, st.start_form), ("e", st.end, st.end_form)):
         if kind != "clamp" or form != "node":
             continue
         k = 0 if tag == "s" else N - 1
         c = ca.cos(dirs.theta[:, k] - P[f"angle_{tag}"]) if planar else ca.dot(T[:, k], P[f"tan_{tag}"])
         bend += en.bend_half_cell(c, r[:, k], st.variant)
+        node, half = (0 if tag == "s" else N), 0.5 * r[:, k]
+        if planar and K is not None:
+            d = dirs.theta[:, k] - P["angle_s"] if tag == "s" else P["angle_e"] - dirs.theta[:, k]
+            shape += -2.0 * ca.sin(0.5 * d) * K2[:, node] + 0.5 * half * K2[:, node] ** 2
         if framed:
             D = dirs.D
-            m = (geometry.frame_twist(P["tan_s"], P["nor_s"], T[:, 0], D[:, 0]) if tag == "s"
-                 else geometry.frame_twist(T[:, -1], D[:, -1], P["tan_e"], P["nor_e"]))
+            frames = ((P["tan_s"], P["nor_s"], T[:, 0], D[:, 0]) if tag == "s"
+                      else (T[:, -1], D[:, -1], P["tan_e"], P["nor_e"]))
+            m = geometry.frame_twist(*frames)
             tw += en.twist_half_cell(m, r[:, k])
+            if K is not None or st.anisotropic:
+                k2T, k3T = _bend_projections(*frames)
+                shape += _shape_terms(k2T, k3T, half, K2[:, node] if K is not None else 0.0,
+                                      K3[:, node] if K is not None else 0.0, beta, st.anisotropic, K is not None)
+            if K is not None:
+                tw += -2.0 * Kt[:, node] * m + half * Kt[:, node] ** 2
     if st.end_moment:
         # a free end under a moment acts at the node: ghost tangent angle with a half-cell
         # bending term (otherwise the last half edge is straight and the energy is only
         # first order); the moment works on the ghost angle (``load_work``)
         bend += en.bend_half_cell(ca.cos(V["theta_end"] - dirs.theta[:, -1]), r[:, -1], st.variant)
+        if K is not None:
+            d = V["theta_end"] - dirs.theta[:, -1]
+            shape += -2.0 * ca.sin(0.5 * d) * K2[:, N] + 0.25 * r[:, -1] * K2[:, N] ** 2
     E_bend = 0.5 * ratio**3 * bend
     if not framed:
-        return E_bend, 0.0
+        return E_bend + shape, 0.0
     D = dirs.D
     ta, da, tb, db = (ca.SX.sym(n, 3) for n in ("ta", "da", "tb", "db"))
     twf = ca.Function("twist", [ta, da, tb, db], [geometry.frame_twist(ta, da, tb, db)])
     m_int = twf.map(N - 1)(T[:, :-1], D[:, :-1], T[:, 1:], D[:, 1:])
     tw = ca.sum2(en.twist_node(m_int, r[:, :-1], r[:, 1:])) + tw
+    if K is not None or st.anisotropic:
+        pr = ca.Function("bend_projections", [ta, da, tb, db], list(_bend_projections(ta, da, tb, db)))
+        k2T, k3T = pr.map(N - 1)(T[:, :-1], D[:, :-1], T[:, 1:], D[:, 1:])
+        shape += _shape_terms(k2T, k3T, Tn, K2[:, 1:N] if K is not None else 0.0,
+                              K3[:, 1:N] if K is not None else 0.0, beta, st.anisotropic, K is not None)
+    if K is not None:
+        # ½ Σ (m − τ̂T)²/T − ½ Σ m²/T = Σ (−τ̂ m + ½ τ̂² T); the 2× here cancels the ½ below
+        tw += ca.sum2(-2.0 * Kt[:, 1:N] * m_int + Tn * Kt[:, 1:N] ** 2)
     if ring:
-        m_close = geometry.frame_twist(T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
+        closure = (T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
+        m_close = geometry.frame_twist(*closure)
         tw += en.twist_node(m_close, r[:, -1], r[:, 0])
-    return E_bend, 0.5 * P["twist_ratio"] * ratio * tw
+        Tc = 0.5 * (r[:, -1] + r[:, 0])
+        if K is not None or st.anisotropic:
+            k2T, k3T = _bend_projections(*closure)
+            shape += _shape_terms(k2T, k3T, Tc, K2[:, N] if K is not None else 0.0,
+                                  K3[:, N] if K is not None else 0.0, beta, st.anisotropic, K is not None)
+        if K is not None:
+            tw += -2.0 * Kt[:, N] * m_close + Tc * Kt[:, N] ** 2
+    return E_bend + shape, 0.5 * P["twist_ratio"] * ratio * tw
 
 
 def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows: _Rows):
@@ -304,6 +369,8 @@ class RodNLP:
         CasADi graph type (MX: vectorised nodes, O(1) construction; SX: scalar graph).
     p : casadi.MX, optional
         A parameter symbol to share (the levels of a ``StackedNLP``).
+    natural_offset : int, optional
+        Where this level's natural-shape block starts in a shared ``p``.
 
     A compiled variant without the symbolic build is ``rodopt.nlp.compiled.CompiledNLP``;
     both satisfy what the rest of rodopt uses: ``st``, ``slices``, the bounds, ``n_var``,
@@ -312,11 +379,17 @@ class RodNLP:
     """
 
     def __init__(self, st: Structure, ipopt: Optional[dict], graph: str = "mx",
-                 p: Optional[ca.MX] = None) -> None:
+                 p: Optional[ca.MX] = None, natural_offset: Optional[int] = None) -> None:
         self.st = st
         S = ca.MX if graph == "mx" else ca.SX
-        self.p = p = S.sym("p", sum(PARAM_SIZES.values())) if p is None else p
+        self.p = p = S.sym("p", FIXED_SIZE + natural_size(st)) if p is None else p
         P = _Slices(p, param_slices())  # the named parameters, sliced on first use
+        # the natural shape at the nodes, (N+1) × 3 (κ̂2, κ̂3, τ̂), after the fixed block
+        # (or at ``natural_offset`` in a stack of levels)
+        K = None
+        if st.natural:
+            off = FIXED_SIZE if natural_offset is None else natural_offset
+            K = ca.reshape(p[off:off + natural_size(st)], st.N + 1, 3)
         self.slices, self.lbx, self.ubx = variable_layout(st)
         self.x = S.sym("x", int(self.lbx.size))
         V = {name: self.x[sl] for name, sl in self.slices.items()}
@@ -325,7 +398,7 @@ class RodNLP:
         dirs = edge_directions(st, V, P)
         r, ratio = edge_lengths(st, V)
         x0, xN = end_points(st, V, P, dirs, r)
-        E_bend, E_twist = elastic_energy(st, V, P, dirs, r, ratio)
+        E_bend, E_twist = elastic_energy(st, V, P, dirs, r, ratio, K)
         W = load_work(st, V, P, dirs, r, x0, xN, rows)
         self.unit_rows = unit_constraints(st, dirs, rows)
         extra = support_constraints(st, V, P, dirs, r, ratio, xN, rows)

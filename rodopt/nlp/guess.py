@@ -82,7 +82,7 @@ def _default_curve(scene: Scene, N: int) -> np.ndarray:
     if fixed_a:
         t = np.asarray(a.tangent) if isinstance(a, Clamp) else _line_direction(scene)
         if isinstance(a, Clamp) and isinstance(b, Free) and b.moment == 0.0 and not scene.loads:
-            hanging = _hanging_curve(t, np.asarray(b.force) * L * L / scene.rod.bending, s)
+            hanging = _hanging_curve(t, np.asarray(b.force) * L * L / scene.rod.B2, s)
             if hanging is not None:
                 return np.asarray(a.position) / L + hanging
         return np.asarray(a.position) / L + np.outer(s, t)

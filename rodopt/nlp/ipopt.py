@@ -41,8 +41,12 @@ def ipopt_options(tol: float, max_iter: int, verbose: bool, extra: Optional[dict
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not 0 <= max_iter <= MAX_ITER_LIMIT:
         raise ValueError(f"max_iter must be an integer in [0, {MAX_ITER_LIMIT}], got {max_iter!r}")
     flag("verbose", verbose)
+    # the watchdog after one shortened step: near convergence the objective's round-off
+    # (~1e-14) can exceed the decrease a correct Newton step predicts, and the filter line
+    # search then backtracks for 15 iterations to the 'acceptable' level (seen with
+    # natural curvature and an end moment); a tentative full step converges in 1–2 more
     opts = {"tol": tol, "acceptable_tol": max(1e-6, tol), "max_iter": int(max_iter),
-            "print_level": 5 if verbose else 0, "sb": "yes"}
+            "print_level": 5 if verbose else 0, "sb": "yes", "watchdog_shortened_iter_trigger": 1}
     if extra is not None and not isinstance(extra, dict):
         raise ValueError(f"ipopt must be a dict of IPOPT options, got {type(extra).__name__}")
     for k, v in (extra or {}).items():

@@ -48,6 +48,7 @@ from .assemble import (
 from .cache import get_stacked
 from .guess import default_states, initial_state, resampled, state_from_curve
 from .ipopt import guarded_build, run_solver
+from .parameters import bending_scale
 from .status import make as make_status
 
 #: levels whose difference exceeds this × ψ² (see the module docstring) are on two branches
@@ -132,7 +133,7 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     stack, reused = guarded_build(lambda: get_stacked(sts, ipopt, jit))
     build = 0.0 if reused else time.perf_counter() - t0
     levels = [st.N for st in sts]
-    L, B = scene.rod.length, scene.rod.bending
+    L, B = scene.rod.length, bending_scale(scene, sts[0].model)
 
     def attempt(x0):
         t1 = time.perf_counter()

@@ -219,3 +219,17 @@ def to_scipy(M) -> sp.csc_matrix:
     spy = M.sparsity()
     return sp.csc_matrix((np.array(M.nonzeros()), np.array(spy.row()), np.array(spy.colind())),
                          shape=M.shape)
+
+
+def kkt_multipliers(nlp, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, float]:
+    """The multipliers ``λ`` that make ``x`` stationary, ``∇f + Jᵀλ = 0``, by least
+    squares (``J Jᵀ λ = −J ∇f``; J has full row rank by LICQ), and the relative residual
+    ``‖∇f + Jᵀλ‖∞ / max(‖∇f‖∞, 1e-300)``: small exactly when ``x`` is a KKT point."""
+    zero = np.zeros(nlp.n_con)
+    grad = nlp.post_values(x, p, zero).dLdx  # ∇ₓL at λ = 0 is ∇f
+    _, J = nlp.lagrangian_hessian()(x, p, zero)
+    J = to_scipy(J).tocsr()
+    lam = spla.spsolve((J @ J.T).tocsc(), -(J @ grad)) if nlp.n_con else zero
+    lam = np.atleast_1d(lam)
+    res = float(np.max(np.abs(grad + J.T @ lam), initial=0.0))
+    return lam, res / max(float(np.max(np.abs(grad), initial=0.0)), 1e-300)

@@ -7,7 +7,7 @@ import numpy as np
 
 from .build import PostValues, RodNLP
 from .ipopt import bounds_dm, solver_options
-from .structure import PARAM_SIZES
+from .parameters import FIXED_SIZE, natural_size
 
 
 def stack_layout(stack, levels: list) -> None:
@@ -55,8 +55,11 @@ class StackedNLP:
     """
 
     def __init__(self, structures: list, ipopt: dict) -> None:
-        p = ca.MX.sym("p", sum(PARAM_SIZES.values()))
-        self.levels = [RodNLP(st, None, p=p) for st in structures]  # one shared p
+        sizes = [natural_size(st) for st in structures]
+        p = ca.MX.sym("p", FIXED_SIZE + sum(sizes))
+        # one shared p: the fixed block, then each level's natural-shape block
+        offsets = FIXED_SIZE + np.cumsum([0] + sizes[:-1])
+        self.levels = [RodNLP(st, None, p=p, natural_offset=int(o)) for st, o in zip(structures, offsets)]
         stack_layout(self, self.levels)
         # the stacked variables are the concatenation of the levels' own symbols (valid
         # Function inputs): one graph, no call nodes, nothing copied

@@ -26,7 +26,7 @@ from typing import Literal, Optional, get_args
 import numpy as np
 
 from rodopt.discrete.energy import VARIANTS
-from rodopt.scene import Clamp, Free, Pin, Ring, Scene
+from rodopt.scene import NATURAL_SAMPLES, Clamp, Free, Pin, Ring, Scene
 from rodopt.validate import choice, finite_scalar
 
 Model = Literal["planar", "spatial", "framed"]
@@ -60,8 +60,43 @@ def _planar_clamp_angle(c: Clamp) -> float:
     return base + 2.0 * math.pi * c.turns
 
 
+def _in_plane_component_zero(rod, axis: int) -> bool:
+    """Whether the rod's natural shape bends only about the plane's normal axis (``axis``:
+    2 or 3, the director normal to the plane) and has no natural twist, on the sample
+    points of ``rodopt.scene.NATURAL_SAMPLES``."""
+    k = rod.natural_at(np.linspace(0.0, rod.length, NATURAL_SAMPLES))
+    other = k[1] if axis == 2 else k[0]
+    return bool(np.all(other == 0.0) and np.all(k[2] == 0.0))
+
+
+def planar_axis(scene: Scene) -> Optional[tuple[int, float]]:
+    """For a planar scene: which principal director (2 or 3) is normal to the plane, and
+    its sign (±1 along +z), as the clamps hold it; None if there is no clamp (the section
+    may then turn freely) or the clamps disagree or hold an oblique frame."""
+    found = set()
+    for c in (scene.start, scene.end):
+        if not isinstance(c, Clamp):
+            continue
+        d = c.director
+        d3 = np.cross(np.asarray(c.tangent), d)
+        if abs(abs(d[2]) - 1.0) < 1e-12:
+            found.add((2, float(np.sign(d[2]))))
+        elif abs(abs(d3[2]) - 1.0) < 1e-12:
+            found.add((3, float(np.sign(d3[2]))))
+        else:
+            return None
+    return found.pop() if len(found) == 1 else None
+
+
 def classify(scene: Scene) -> str:
-    """Return the smallest model that represents ``scene`` exactly (see module doc)."""
+    """Return the smallest model that represents ``scene`` exactly (see module doc).
+
+    A naturally curved or anisotropic rod stays planar only when a clamp holds a
+    principal axis normal to the plane and the natural shape bends about it alone (no
+    natural twist): it is then an isotropic planar rod of the in-plane stiffness
+    (``rodopt.nlp.parameters.bending_scale``).  Otherwise it needs the framed model: the
+    material frame decides the energy.
+    """
     vectors = []
     for s in (scene.start, scene.end):
         vectors.append(s.force)
@@ -74,16 +109,29 @@ def classify(scene: Scene) -> str:
     vectors += [q.force_per_length for q in scene.loads]
     planar = all(_in_plane(np.asarray(v)) for v in vectors)
     clamps = [s for s in (scene.start, scene.end) if isinstance(s, Clamp)]
+    rod = scene.rod
+    simple = rod.isotropic and rod.straight
     if planar and len(clamps) == 2:
         normals_ok = all(abs(abs(c.normal[2]) - 1.0) < 1e-12 for c in clamps)
         planar = normals_ok and abs(_planar_clamp_angle(clamps[0]) - _planar_clamp_angle(clamps[1])) < 1e-12
+        if planar and not simple and not isinstance(rod.natural_twist, (int, float)):
+            planar = False
+    if planar and not simple:
+        axis = planar_axis(scene)
+        planar = axis is not None and _in_plane_component_zero(rod, axis[0])
+        if not planar and rod.isotropic and not callable(rod.natural_curvature) \
+                and not any(rod.natural_curvature) and len(clamps) < 2:
+            planar = True  # only a natural twist, which relaxes: the shape is not affected
     if planar:
         return "planar"
     for s in (scene.start, scene.end):
         if isinstance(s, Free) and s.moment != 0.0:
             raise ValueError("Free.moment is supported only in planar scenes (all data in the "
                              "xy-plane, no imposed twist): a dead moment in 3D is not conservative")
-    return "framed" if len(clamps) == 2 else "spatial"
+    straight_shape = not callable(rod.natural_curvature) and not any(rod.natural_curvature)
+    if len(clamps) == 2 or not (rod.isotropic and straight_shape):
+        return "framed"
+    return "spatial"
 
 
 @dataclass(frozen=True)
@@ -104,6 +152,8 @@ class Structure:
     end_moment: bool  # planar free end loaded by a moment: ghost tangent at the end node
     mesh_bound: float  # c in max r_i <= c L/N (free-edge modes)
     penalty: tuple  # (alpha, beta) in penalty mode, () otherwise
+    natural: bool = False  # natural curvature (and twist, framed) as per-node parameters
+    anisotropic: bool = False  # B3 ≠ B2 in the framed model (the ratio is a parameter)
 
     @property
     def dim(self) -> int:
@@ -130,71 +180,6 @@ class Structure:
         return max(2, 1 + int(a) + int(b) + int(both_fixed))
 
 
-def scaled_parameters(scene: Scene) -> dict[str, np.ndarray]:
-    """Nondimensional numbers of ``scene`` (lengths / L, forces · L²/B, ...).
-
-    Returns a dict of 3-vectors and scalars; unused entries are zero.
-    """
-    L, B = scene.rod.length, scene.rod.bending
-    fs, ms, qs = L * L / B, L / B, L * L * L / B
-    z3 = np.zeros(3)
-    p: dict[str, np.ndarray] = {"twist_ratio": np.array([scene.rod.twisting / B])}
-    for tag, s in (("s", scene.start), ("e", scene.end)):
-        pos = z3 if isinstance(s, Free) else np.asarray(s.position) / L
-        p[f"pos_{tag}"] = pos
-        p[f"slide_{tag}"] = z3 if isinstance(s, Free) or s.slide is None else np.asarray(s.slide)
-        p[f"force_{tag}"] = np.asarray(s.force) * fs
-        if isinstance(s, Clamp):
-            t = np.asarray(s.tangent)
-            p[f"tan_{tag}"], p[f"nor_{tag}"] = t, s.director
-            p[f"angle_{tag}"] = np.array([math.atan2(t[1], t[0])])
-        else:
-            p[f"tan_{tag}"], p[f"nor_{tag}"] = z3, z3
-            p[f"angle_{tag}"] = np.zeros(1)
-    p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
-    q = sum((np.asarray(load.force_per_length) for load in scene.loads), z3)
-    p["load"] = np.asarray(q) * qs
-    p["gauge"] = z3
-    return p
-
-
-def ring_parameters(ring, N: int) -> dict[str, np.ndarray]:
-    """Nondimensional parameters of a ``Ring`` at resolution N: the gauge (first node and
-    first edge frame of the regular polygon) and the closure (x_N = x_0)."""
-    L = ring.rod.length
-    X, D = ring.polygon(N)
-    t0 = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
-    z3 = np.zeros(3)
-    p = {name: np.zeros(n) for name, n in PARAM_SIZES.items()}
-    a = 2.0 * math.pi * ring.turns
-    # closure target: edge 1's director rotated by the total twist 2π·turns
-    closure = math.cos(a) * D[0] + math.sin(a) * np.cross(t0, D[0])
-    p.update(twist_ratio=np.array([ring.rod.twisting / ring.rod.bending]),
-             pos_s=X[0] / L, pos_e=X[0] / L, tan_s=t0, nor_s=D[0], nor_e=closure, gauge=D[0],
-             slide_s=z3, slide_e=z3)
-    return p
-
-
-PARAM_SIZES = {"twist_ratio": 1, "moment_e": 1, "load": 3, "gauge": 3,
-               **{f"{k}_{t}": n for t in "se" for k, n in
-                  (("pos", 3), ("slide", 3), ("force", 3), ("tan", 3), ("nor", 3), ("angle", 1))}}
-PARAM_ORDER = tuple(sorted(PARAM_SIZES))
-
-
-def param_slices() -> dict[str, slice]:
-    """Where each named parameter sits in the flat parameter vector."""
-    out, k = {}, 0
-    for name in PARAM_ORDER:
-        out[name] = slice(k, k + PARAM_SIZES[name])
-        k += PARAM_SIZES[name]
-    return out
-
-
-def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
-    """The flat parameter vector in ``PARAM_ORDER``."""
-    return np.concatenate([np.asarray(p[name], dtype=float).reshape(-1) for name in PARAM_ORDER])
-
-
 def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "sin",
                  clamp: Optional[str] = None, model: Optional[str] = None,
                  mesh_bound: float = 2.0, penalty: tuple = (1.0, 0.5)) -> Structure:
@@ -212,7 +197,8 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         st = Structure(model="framed", N=int(N), length_mode="equal", variant=variant,
                        start="ring", end="ring", start_form=None, end_form=None,
                        start_slide=False, end_slide=False, distributed=False,
-                       end_moment=False, mesh_bound=0.0, penalty=())
+                       end_moment=False, mesh_bound=0.0, penalty=(),
+                       natural=not scene.rod.straight, anisotropic=not scene.rod.isotropic)
         if N < st.minimum_edges():
             raise ValueError(f"N must be >= {st.minimum_edges()} for a Ring, got {N}")
         return st
@@ -249,7 +235,8 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         end_slide=not isinstance(b, Free) and b.slide is not None,
         distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.loads),
         end_moment=isinstance(b, Free) and b.moment != 0.0,
-        mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen)
+        mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen,
+        natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic)
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
                          f"({structure.start}/{structure.end}, clamp forms "
@@ -257,70 +244,15 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
     return structure
 
 
-def check_units(rod) -> None:
-    """The scale factors between the scene's units and the NLP's (forces B/L², moments
-    B/L, loads B/L³ and their inverses) must be representable doubles: a rod of length
-    1e-170 or 1e103 in units where B = 1 is refused rather than solved in overflow."""
-    L, B = rod.length, rod.bending
-    factors = {"L²/B": L * L / B, "L/B": L / B, "L³/B": L * L * L / B,
-               "B/L": B / L, "B/L²": B / L / L, "B/L³": B / L / L / L, "C/B": rod.twisting / B}
-    bad = [name for name, v in factors.items() if not (math.isfinite(v) and v > 0.0)]
-    if bad:
-        raise ValueError(f"Rod.length = {L:g} and Rod.bending = {B:g} (Rod.twisting = {rod.twisting:g}) "
-                         f"are too far apart for double precision: the scale factor(s) {', '.join(bad)} "
-                         "overflow or underflow; express the scene in units nearer the rod's size")
-
-
-def check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
-    """Checks that need N or the scaled numbers, before IPOPT runs."""
-    if not np.all(np.isfinite(p)):
-        raise ValueError("the nondimensional scene is not finite (forces·L²/B, moments·L/B or "
-                         "loads·L³/B overflow): express the scene in more balanced units")
-    if isinstance(scene, Ring):
-        dturns = abs(scene.turns)
-    else:
-        ta = scene.start.turns if isinstance(scene.start, Clamp) else 0.0
-        tb = scene.end.turns if isinstance(scene.end, Clamp) else 0.0
-        dturns = abs(tb - ta) if st.model == "framed" else 0.0
-    if st.model == "framed" and 2.0 * dturns >= st.N:
-        raise ValueError(f"N = {st.N} cannot resolve {dturns:g} turns of imposed twist: the twist per "
-                         f"edge would reach π and alias (the winding would be lost); use N > "
-                         f"{int(2 * dturns)} (N ≥ {int(8 * dturns) + 1} for accuracy)")
-    if st.end_moment and st.variant == "sin":
-        # a sin² node resists a moment of at most B/h (the ghost half cell 2B/h); with other
-        # loads acting the bound is not sharp, so only the certain case is refused
-        m = abs(scene.end.moment) * scene.rod.length / scene.rod.bending
-        pure = not scene.loads and not np.any(scene.end.force) and not np.any(scene.start.force)
-        limit = 1.0 if pure else 2.0
-        if m / st.N > limit:
-            raise ValueError(f"no discrete equilibrium: the end moment |M|h/B = {m / st.N:.3g} exceeds "
-                             f"{limit:g}, the most a sin² node resists at N = {st.N}; use N > "
-                             f"{m / limit:.3g} or variant='tan'")
-    if st.start != "ring":
-        check_edge_clamp_reach(scene, st)
-
-
-def check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
-    """With edge clamps the fixed edges shorten the free span: check it is reachable."""
-    fa, fb = st.fixed_edges
-    if st.start == "ring" or not (fa or fb) or st.start == "free" or st.end == "free" or st.start_slide or st.end_slide:
-        return
-    L, h = scene.rod.length, scene.rod.length / st.N
-    pa, pb = np.asarray(scene.start.position), np.asarray(scene.end.position)
-    if fa:
-        pa = pa + h * np.asarray(scene.start.tangent)
-    if fb:
-        pb = pb - h * np.asarray(scene.end.tangent)
-    span = L - h * (fa + fb)
-    if np.linalg.norm(pb - pa) > span * (1 - 1e-12):
-        raise ValueError(f"infeasible scene at N={st.N}: with the paper's edge clamp the free "
-                         f"edges must span {np.linalg.norm(pb - pa):.6g} but have length {span:.6g}")
-
-
-def scene_parameters(scene, st: Structure) -> np.ndarray:
-    """The flat, nondimensional parameter vector of ``scene`` at ``st``, checked."""
-    check_units(scene.rod)
-    p = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
-                           else scaled_parameters(scene))
-    check_scene_numbers(scene, st, p)
-    return p
+def _natural_in(scene: Scene, model: str) -> bool:
+    """Whether the NLP of ``model`` carries the natural shape: the in-plane curvature in
+    the planar model, curvature and twist in the framed one (the spatial model has no
+    frames: only a straight isotropic rod is spatial)."""
+    rod = scene.rod
+    if model == "planar":
+        axis = planar_axis(scene)
+        if axis is None:
+            return False
+        k = rod.natural_at(np.linspace(0.0, rod.length, NATURAL_SAMPLES))
+        return bool(np.any(k[axis[0] - 2] != 0.0))
+    return model == "framed" and not rod.straight

@@ -38,7 +38,7 @@ class Comparison:
 def compare(result, reference) -> Comparison:
     """Errors of ``result`` (a ``Result``) against ``reference`` (a continuum solution
     with ``energy``, ``shape(s)``, ``tip`` and ``reactions``)."""
-    L, B = result.scene.rod.length, result.scene.rod.bending
+    L, B = result.scene.rod.length, result.scene.rod.B2
     u = np.asarray(reference.shape(result.arclengths))
     shape_err = float(np.max(np.linalg.norm(result.positions - u, axis=1)))
     tip_err = float(np.linalg.norm(result.positions[-1] - np.asarray(reference.tip)))

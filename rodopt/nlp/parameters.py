@@ -1,0 +1,195 @@
+"""The numbers of a scene as the NLP sees them: nondimensional (lengths / L, forces ·
+L²/B, moments · L/B, loads · L³/B, with B the ``bending_scale``), in one flat parameter
+vector, and the checks that need them.
+
+The vector is a fixed block (``PARAM_ORDER``: supports, loads, stiffness ratios) followed,
+for a naturally shaped rod, by the natural shape at the nodes (``natural_block``): a sweep
+over any of these numbers reuses the built NLP.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rodopt.scene import Clamp, Free, Ring, Scene
+
+from .structure import Structure, planar_axis
+
+PARAM_SIZES = {"twist_ratio": 1, "bend_ratio": 1, "moment_e": 1, "load": 3, "gauge": 3,
+               **{f"{k}_{t}": n for t in "se" for k, n in
+                  (("pos", 3), ("slide", 3), ("force", 3), ("tan", 3), ("nor", 3), ("angle", 1))}}
+PARAM_ORDER = tuple(sorted(PARAM_SIZES))
+#: size of the fixed block
+FIXED_SIZE = sum(PARAM_SIZES.values())
+
+
+def param_slices() -> dict[str, slice]:
+    """Where each named parameter sits in the fixed block of the parameter vector."""
+    out, k = {}, 0
+    for name in PARAM_ORDER:
+        out[name] = slice(k, k + PARAM_SIZES[name])
+        k += PARAM_SIZES[name]
+    return out
+
+
+def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
+    """The fixed block in ``PARAM_ORDER``."""
+    return np.concatenate([np.asarray(p[name], dtype=float).reshape(-1) for name in PARAM_ORDER])
+
+
+def natural_size(st: Structure) -> int:
+    """Length of the natural-shape block of ``st``: (κ̂2, κ̂3, τ̂) at the N+1 nodes."""
+    return 3 * (st.N + 1) if st.natural else 0
+
+
+def bending_scale(scene, model: str) -> float:
+    """The stiffness B that makes the NLP nondimensional: the in-plane stiffness of a
+    planar scene (B2 or B3, whichever director is normal to the plane), else B2."""
+    rod = scene.rod
+    if model == "planar" and not rod.isotropic and not isinstance(scene, Ring):
+        axis = planar_axis(scene)
+        if axis is not None and axis[0] == 3:
+            return rod.B3
+    return rod.B2
+
+
+def natural_block(scene, st: Structure) -> np.ndarray:
+    """The natural shape at the nodes s_i = i·L/N, nondimensional (× L), as rows
+    (κ̂2, κ̂3, τ̂) flattened; in the planar model row 0 is the in-plane curvature κ̂ (θ' of
+    the natural shape) and the other rows are zero."""
+    if not st.natural:
+        return np.zeros(0)
+    rod = scene.rod
+    L = rod.length
+    k = rod.natural_at(np.linspace(0.0, L, st.N + 1)) * L
+    if st.model == "planar":
+        axis, sign = planar_axis(scene)
+        inplane = sign * k[axis - 2]
+        k = np.vstack([inplane, np.zeros_like(inplane), np.zeros_like(inplane)])
+    return k.reshape(-1)
+
+
+def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
+    """Nondimensional numbers of ``scene`` (lengths / L, forces · L²/B, ...) for the
+    stiffness scale ``B``.
+
+    Returns a dict of 3-vectors and scalars; unused entries are zero.
+    """
+    L = scene.rod.length
+    fs, ms, qs = L * L / B, L / B, L * L * L / B
+    z3 = np.zeros(3)
+    p: dict[str, np.ndarray] = {"twist_ratio": np.array([scene.rod.twisting / B]),
+                                "bend_ratio": np.array([scene.rod.B3 / B])}
+    for tag, s in (("s", scene.start), ("e", scene.end)):
+        pos = z3 if isinstance(s, Free) else np.asarray(s.position) / L
+        p[f"pos_{tag}"] = pos
+        p[f"slide_{tag}"] = z3 if isinstance(s, Free) or s.slide is None else np.asarray(s.slide)
+        p[f"force_{tag}"] = np.asarray(s.force) * fs
+        if isinstance(s, Clamp):
+            t = np.asarray(s.tangent)
+            p[f"tan_{tag}"], p[f"nor_{tag}"] = t, s.director
+            p[f"angle_{tag}"] = np.array([math.atan2(t[1], t[0])])
+        else:
+            p[f"tan_{tag}"], p[f"nor_{tag}"] = z3, z3
+            p[f"angle_{tag}"] = np.zeros(1)
+    p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
+    q = sum((np.asarray(load.force_per_length) for load in scene.loads), z3)
+    p["load"] = np.asarray(q) * qs
+    p["gauge"] = z3
+    return p
+
+
+def ring_parameters(ring, N: int) -> dict[str, np.ndarray]:
+    """Nondimensional parameters of a ``Ring`` at resolution N: the gauge (first node and
+    first edge frame of the regular polygon) and the closure (x_N = x_0)."""
+    L = ring.rod.length
+    X, D = ring.polygon(N)
+    t0 = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
+    z3 = np.zeros(3)
+    p = {name: np.zeros(n) for name, n in PARAM_SIZES.items()}
+    a = 2.0 * math.pi * ring.turns
+    # closure target: edge 1's director rotated by the total twist 2π·turns
+    closure = math.cos(a) * D[0] + math.sin(a) * np.cross(t0, D[0])
+    p.update(twist_ratio=np.array([ring.rod.twisting / ring.rod.B2]), bend_ratio=np.array([ring.rod.B3 / ring.rod.B2]),
+             pos_s=X[0] / L, pos_e=X[0] / L, tan_s=t0, nor_s=D[0], nor_e=closure, gauge=D[0],
+             slide_s=z3, slide_e=z3)
+    return p
+
+
+def check_units(rod) -> None:
+    """The scale factors between the scene's units and the NLP's (forces B/L², moments
+    B/L, loads B/L³ and their inverses) must be representable doubles: a rod of length
+    1e-170 or 1e103 in units where B = 1 is refused rather than solved in overflow."""
+    L, B = rod.length, min(rod.B2, rod.B3)
+    factors = {"L²/B": L * L / B, "L/B": L / B, "L³/B": L * L * L / B,
+               "B/L": B / L, "B/L²": B / L / L, "B/L³": B / L / L / L, "C/B": rod.twisting / B}
+    bad = [name for name, v in factors.items() if not (math.isfinite(v) and v > 0.0)]
+    if bad:
+        raise ValueError(f"Rod.length = {L:g} and Rod.bending = {rod.bending} (Rod.twisting = {rod.twisting:g}) "
+                         f"are too far apart for double precision: the scale factor(s) {', '.join(bad)} "
+                         "overflow or underflow; express the scene in units nearer the rod's size")
+
+
+def check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
+    """Checks that need N or the scaled numbers, before IPOPT runs."""
+    if not np.all(np.isfinite(p)):
+        raise ValueError("the nondimensional scene is not finite (forces·L²/B, moments·L/B or "
+                         "loads·L³/B overflow): express the scene in more balanced units")
+    if isinstance(scene, Ring):
+        dturns = abs(scene.turns)
+    else:
+        ta = scene.start.turns if isinstance(scene.start, Clamp) else 0.0
+        tb = scene.end.turns if isinstance(scene.end, Clamp) else 0.0
+        dturns = abs(tb - ta) if st.model == "framed" else 0.0
+    if st.model == "framed" and 2.0 * dturns >= st.N:
+        raise ValueError(f"N = {st.N} cannot resolve {dturns:g} turns of imposed twist: the twist per "
+                         f"edge would reach π and alias (the winding would be lost); use N > "
+                         f"{int(2 * dturns)} (N ≥ {int(8 * dturns) + 1} for accuracy)")
+    if st.end_moment and st.variant == "sin":
+        # a sin² node resists a moment of at most B/h (the ghost half cell 2B/h); with other
+        # loads acting the bound is not sharp, so only the certain case is refused
+        m = abs(scene.end.moment) * scene.rod.length / bending_scale(scene, st.model)
+        pure = not scene.loads and not np.any(scene.end.force) and not np.any(scene.start.force)
+        limit = 1.0 if pure else 2.0
+        if m / st.N > limit:
+            raise ValueError(f"no discrete equilibrium: the end moment |M|h/B = {m / st.N:.3g} exceeds "
+                             f"{limit:g}, the most a sin² node resists at N = {st.N}; use N > "
+                             f"{m / limit:.3g} or variant='tan'")
+    if st.start != "ring":
+        check_edge_clamp_reach(scene, st)
+
+
+def check_edge_clamp_reach(scene: Scene, st: Structure) -> None:
+    """With edge clamps the fixed edges shorten the free span: check it is reachable."""
+    fa, fb = st.fixed_edges
+    if st.start == "ring" or not (fa or fb) or st.start == "free" or st.end == "free" or st.start_slide or st.end_slide:
+        return
+    L, h = scene.rod.length, scene.rod.length / st.N
+    pa, pb = np.asarray(scene.start.position), np.asarray(scene.end.position)
+    if fa:
+        pa = pa + h * np.asarray(scene.start.tangent)
+    if fb:
+        pb = pb - h * np.asarray(scene.end.tangent)
+    span = L - h * (fa + fb)
+    if np.linalg.norm(pb - pa) > span * (1 - 1e-12):
+        raise ValueError(f"infeasible scene at N={st.N}: with the paper's edge clamp the free "
+                         f"edges must span {np.linalg.norm(pb - pa):.6g} but have length {span:.6g}")
+
+
+def scene_parameters(scene, st: Structure) -> np.ndarray:
+    """The flat, nondimensional parameter vector of ``scene`` at ``st``, checked."""
+    check_units(scene.rod)
+    B = bending_scale(scene, st.model)
+    fixed = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
+                               else scaled_parameters(scene, B))
+    p = np.concatenate([fixed, natural_block(scene, st)])
+    check_scene_numbers(scene, st, p)
+    return p
+
+
+def stacked_parameters(scene, structures: list) -> np.ndarray:
+    """The parameter vector of stacked levels: the fixed block once, then each level's
+    natural block (``rodopt.nlp.stack``)."""
+    p = scene_parameters(scene, structures[0])
+    return np.concatenate([p] + [natural_block(scene, st) for st in structures[1:]])

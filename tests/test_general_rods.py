@@ -1,0 +1,172 @@
+"""Rods as they are made (issue 13): natural curvature and twist, anisotropic sections,
+and the stability verdict of planar solutions against out-of-plane perturbations.
+
+References: closed forms (a circular arc, a helix whose material frame is its Frenet
+frame, the pure-moment arc of curvature κ̂ + M/B, lateral–torsional buckling of a
+cantilever strip at 2·j₋₁/₄,₁·√(B C)/L²) and the paper's energy itself.  Tolerances are
+stated where used; the method is second order in h = L/N.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.special import jv
+
+import rodopt as R
+from rodopt.nlp.build import RodNLP
+from rodopt.nlp.parameters import scene_parameters
+from rodopt.nlp.state import EdgeState
+from rodopt.nlp.structure import structure_of
+
+
+def _order(errors, Ns) -> float:
+    return float(-np.polyfit(np.log(Ns), np.log(errors), 1)[0])
+
+
+# --- the discrete energy ------------------------------------------------------------------
+
+def test_natural_terms_vanish_exactly_for_a_straight_isotropic_rod():
+    """With κ̂ = τ̂ = 0 and β = 1 the natural-shape and anisotropy terms add exactly
+    nothing: the paper's Bend_i and Tor_i, to round-off, on a random framed polygon."""
+    rng = np.random.default_rng(3)
+    sc = R.Scene(R.Rod(), R.Clamp(), R.Clamp(position=(0.3, 0.4, 0.2), tangent=(0, 1, 0)))
+    st = structure_of(sc, 12)
+    plain = RodNLP(st, None)
+    full = RodNLP(st.__class__(**{**st.__dict__, "natural": True, "anisotropic": True}), None)
+    p0 = scene_parameters(sc, st)
+    p1 = np.concatenate([p0, np.zeros(3 * 13)])
+    # a random framed polygon: unit tangents within 0.5 rad of +x, unit directors ⟂ them
+    t = np.array([1.0, 0.0, 0.0]) + 0.5 * rng.standard_normal((12, 3))
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    d = rng.standard_normal((12, 3))
+    d -= np.sum(d * t, axis=1)[:, None] * t
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    x = plain.pack(EdgeState(dirs=t, d2=d, r=np.full(12, 1 / 12), x0=np.zeros(3), sigma=np.zeros(2)))
+    a = plain.post_values(x, p0, np.zeros(plain.n_con))
+    b = full.post_values(x, p1, np.zeros(full.n_con))
+    assert b.bending == pytest.approx(a.bending, rel=1e-13, abs=1e-13)
+    assert b.twist == pytest.approx(a.twist, rel=1e-13, abs=1e-13)
+
+
+def test_straight_isotropic_scene_builds_todays_nlp():
+    st = structure_of(R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2, 0))), 20)
+    assert not st.natural and not st.anisotropic and st.model == "planar"
+
+
+# --- natural shapes have zero energy and zero reactions -------------------------------------
+
+def test_natural_arc_is_the_unloaded_shape():
+    """A cantilever with natural curvature κ̂ and no load takes its natural arc: tip at
+    (sin κ̂L, 1 − cos κ̂L)/κ̂, zero energy and zero reactions; the tip error is O(h²)."""
+    k = 2.0
+    exact = np.array([math.sin(k) / k, (1 - math.cos(k)) / k, 0.0])
+    Ns, errs = (20, 40, 80), []
+    for N in Ns:
+        res = R.solve(R.Scene(R.Rod(natural_curvature=(k, 0.0)), R.Clamp(), R.Free()), N)
+        assert res.success and res.stats.model == "planar"
+        assert abs(res.energy) < 1e-10
+        assert np.max(np.abs(res.reactions["start"].force)) < 1e-9
+        assert np.max(np.abs(res.reactions["start"].moment)) < 1e-9
+        errs.append(np.linalg.norm(res.tip - exact))
+    assert _order(errs, Ns) == pytest.approx(2.0, abs=0.1)
+
+
+def _helix(a: float, c: float, s: np.ndarray):
+    """Helix of radius a and pitch 2πc about +z, arc length s: position and Frenet frame."""
+    w = 1.0 / math.hypot(a, c)
+    X = np.column_stack([a * np.cos(w * s), a * np.sin(w * s), c * w * s])
+    t = np.column_stack([-a * w * np.sin(w * s), a * w * np.cos(w * s), np.full_like(s, c * w)])
+    n = np.column_stack([-np.cos(w * s), -np.sin(w * s), np.zeros_like(s)])
+    return X, t, n
+
+
+def test_naturally_helical_rod_with_frenet_frame():
+    """A rod whose natural shape is a helix with the material frame its Frenet frame
+    (d2 = principal normal): κ̂ = (0, κ) since t' = κ3 d2, and the natural twist equals
+    the helix's torsion.  Unloaded and clamped, it takes that helix: energy and reactions
+    vanish to O(h²), the tip converges at second order."""
+    a, c = 0.3, 0.1
+    kappa, tau = a / (a * a + c * c), c / (a * a + c * c)
+    X, t, n = _helix(a, c, np.array([0.0, 1.0]))
+    rod = R.Rod(natural_curvature=(0.0, kappa), natural_twist=tau)
+    clamp = R.Clamp(position=tuple(X[0]), tangent=tuple(t[0]), normal=tuple(n[0]))
+    Ns, errs, energies = (16, 32, 64), [], []
+    for N in Ns:
+        res = R.solve(R.Scene(rod, clamp, R.Free()), N)
+        assert res.success and res.stats.model == "framed"
+        errs.append(np.linalg.norm(res.tip - X[1]))
+        energies.append(res.energy)
+        assert np.max(np.abs(res.reactions["start"].force)) < 1e-8
+    assert _order(errs, Ns) == pytest.approx(2.0, abs=0.15)
+    assert _order(np.abs(energies), Ns) == pytest.approx(2.0, abs=0.15)
+
+
+def test_precurved_cantilever_under_end_moment_is_an_arc():
+    """Pure end moment M on a rod of natural curvature κ̂: the arc of curvature κ̂ + M/B
+    (closed form), second order."""
+    k, M = 1.0, 1.5
+    K = k + M
+    exact = np.array([math.sin(K) / K, (1 - math.cos(K)) / K, 0.0])
+    Ns, errs = (20, 40, 80), []
+    for N in Ns:
+        res = R.solve(R.Scene(R.Rod(natural_curvature=(k, 0.0)), R.Clamp(), R.Free(moment=M)), N)
+        assert res.success
+        errs.append(np.linalg.norm(res.tip - exact))
+        # energy: ½ B (M/B)² L − M·θ_end, θ_end = K L
+        assert res.energy == pytest.approx(0.5 * M * M - M * K, abs=5.0 / N**2)
+    assert _order(errs, Ns) == pytest.approx(2.0, abs=0.1)
+
+
+# --- anisotropic sections -------------------------------------------------------------------
+
+def test_planar_anisotropic_rod_is_a_planar_rod_of_the_in_plane_stiffness():
+    """Bent about d2 (normal +z) it is the isotropic rod of stiffness B2; bent about d3
+    (normal in the plane, d3 = +z) the one of stiffness B3 — the same NLP, the same
+    numbers."""
+    load = R.Free(force=(0, -2, 0))
+    about_d2 = R.solve(R.Scene(R.Rod(bending=(1.0, 50.0)), R.Clamp(), load), 30)
+    about_d3 = R.solve(R.Scene(R.Rod(bending=(50.0, 1.0)), R.Clamp(normal=(0, 1, 0)), load), 30)
+    iso = R.solve(R.Scene(R.Rod(), R.Clamp(), load), 30)
+    for res in (about_d2, about_d3):
+        assert res.stats.model == "planar"
+        assert res.energy == pytest.approx(iso.energy, rel=1e-12)
+        np.testing.assert_allclose(res.positions, iso.positions, atol=1e-12)
+
+
+def _ltb_scene(P: float, ratio: float) -> R.Scene:
+    """Cantilever strip, weak B2 = 1 out of the plane, stiff B3 = ratio in it, C = 1,
+    tip load P in its stiff plane."""
+    rod = R.Rod(bending=(1.0, ratio), twisting=1.0)
+    return R.Scene(rod, R.Clamp(normal=(0, 1, 0)), R.Free(force=(0, -P, 0)))
+
+
+def test_strip_loaded_in_its_stiff_plane_buckles_laterally():
+    """The planar solution of a strip is called unstable past lateral–torsional buckling
+    (it was called stable: only in-plane perturbations were tried).  Michell/Prandtl:
+    P_cr = γ √(B2 C)/L² with γ = 2·j₋₁/₄,₁ = 4.0126 as B3/B2 → ∞."""
+    gamma = 2.0 * brentq(lambda x: jv(-0.25, x), 1.5, 2.5)
+    assert gamma == pytest.approx(4.0126, abs=1e-4)
+    for P, verdict in ((0.97 * gamma, "stable"), (1.03 * gamma, "unstable")):
+        res = R.solve(_ltb_scene(P, 1e6), 40)
+        assert res.success and res.stats.model == "planar" and res.stability.verdict == verdict
+
+
+def test_lateral_torsional_critical_load():
+    """critical_parameter finds γ: the N = 40, 80 values extrapolated (second order) match
+    4.0126… to 1e-4 (the finite ratio 1e6 shifts it by ~γ·1e-6)."""
+    gamma = 2.0 * brentq(lambda x: jv(-0.25, x), 1.5, 2.5)
+    c40 = R.critical_parameter(lambda P: _ltb_scene(P, 1e6), 3.5, 4.5, N=40)
+    c80 = R.critical_parameter(lambda P: _ltb_scene(P, 1e6), 3.5, 4.5, N=80)
+    assert abs(c80 - gamma) < abs(c40 - gamma)  # converging
+    assert c80 + (c80 - c40) / 3.0 == pytest.approx(gamma, abs=1e-4)
+
+
+def test_anisotropy_in_3d_is_framed_and_parametric():
+    """Out of plane, B3/B2 is an NLP parameter: two ratios share one built NLP."""
+    make = lambda b3: R.Scene(R.Rod(bending=(1.0, b3)), R.Clamp(), R.Free(force=(0, -1, 0.3)))  # noqa: E731
+    a, b = R.solve(make(2.0), 20), R.solve(make(5.0), 20)
+    assert a.success and b.success and a.stats.model == "framed" and b.stats.reused
+    assert a.energy != pytest.approx(b.energy)
