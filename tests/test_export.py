@@ -1,5 +1,6 @@
-"""Export of results (rodopt.export), atomic writes (rodopt._atomic), `rodopt export`, and
-the user problem file examples/my-problem.toml."""
+"""Export of results (rodopt.export), atomic writes (rodopt._atomic), and the user problem
+file examples/my-problem.toml against its documentation. (`rodopt export` and solving the
+example file: tests/test_cli.py.)"""
 import json
 import os
 import stat
@@ -10,7 +11,6 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt.cli import main
 from rodopt.problems.registry import load_problem
 from rodopt.report import export
 from rodopt.report.atomic import atomic_open, atomic_write_bytes, atomic_write_text
@@ -177,71 +177,7 @@ def test_export_failing_mid_way_keeps_original(strut, tmp_path, monkeypatch):
     assert entries(tmp_path) == ["shape.csv"]
 
 
-# ---------------------------------------------------------------------------------- CLI
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-@pytest.mark.parametrize("fmt", ["csv", "npz", "vtp"])
-def test_cli_export(capsys, tmp_path, fmt):
-    out = tmp_path / f"strut.{fmt}"
-    code, text, _ = run(capsys, "export", "euler-pinned", "--N", N, "--set", "delta=0.5",
-                        "--out", out)
-    assert code == 0 and f"wrote {out} ({N + 1} nodes)" in text
-    if fmt == "csv":
-        assert len(out.read_text().splitlines()) == N + 2
-    elif fmt == "npz":
-        with np.load(out) as z:
-            assert z["positions"].shape == (N + 1, 3)
-    else:
-        assert ET.parse(out).getroot().find("PolyData/Piece").get("NumberOfPoints") == str(N + 1)
-
-
-def test_cli_export_json_and_failure(capsys, tmp_path):
-    code, text, _ = run(capsys, "export", "--N", N, "--out", tmp_path / "a.npz", "--json")
-    rec = json.loads(text)
-    assert code == 0 and rec["format"] == "npz" and rec["problem"] == "cantilever-tip-load"
-    f = tmp_path / "hard.toml"
-    f.write_text('description = "x"\n[end]\ntype = "free"\nforce = [0, -50, 0]\n'
-                 '[solve]\nmax_iter = 1\n')
-    code, text, _ = run(capsys, "export", f, "--N", N, "--out", tmp_path / "hard.npz")
-    assert code == 1 and "max_iter" in text and "unconverged" in text
-    with np.load(tmp_path / "hard.npz") as z:
-        assert json.loads(str(z["metadata"]))["status"] == "max_iter"
-
-
-def test_cli_export_bad_input(capsys, tmp_path):
-    code, _, err = run(capsys, "export", "--out", tmp_path / "a.txt")
-    assert code == 2 and "expected a file ending in .csv, .npz, .vtp" in err
-    code, _, err = run(capsys, "export", "--out", tmp_path / "no" / "a.csv")
-    assert code == 2 and "does not exist" in err
-    code, _, err = run(capsys, "export", "no-such-problem", "--out", tmp_path / "a.csv")
-    assert code == 2 and "unknown problem" in err
-    with pytest.raises(SystemExit) as e:             # --out is required (argparse: 2)
-        main(["export", "cantilever-tip-load"])
-    assert e.value.code == 2
-    assert "--out" in capsys.readouterr().err
-    assert entries(tmp_path) == []
-
-
 # ------------------------------------------------------------------ the user problem file
-
-def test_example_problem_file_solves(capsys):
-    """`rodopt solve examples/my-problem.toml` (documented in problems/README.md)."""
-    assert EXAMPLE.is_file()
-    code, text, _ = run(capsys, "solve", EXAMPLE, "--N", N)
-    assert code == 0 and "my-problem: Steel wire cantilever" in text and "vs reference" in text
-    code, text, _ = run(capsys, "solve", EXAMPLE, "--N", N, "--set", "L=0.5", "--json")
-    rec = json.loads(text)
-    assert code == 0 and rec["success"] and rec["errors"]["shape_error"] < 1e-3 * 0.5
-    prob = R.problem(str(EXAMPLE))
-    B = 200e9 * np.pi * 0.0005 ** 4 / 4
-    assert prob.scene.rod.bending == pytest.approx(B, rel=1e-12)
-    assert prob.parameters["B"] == pytest.approx(B, rel=1e-12)
-
 
 def test_readme_example_matches_the_file():
     """The complete example in problems/README.md is examples/my-problem.toml (minus the

@@ -1,5 +1,5 @@
-"""Figures (rodopt.plotting) and the `rodopt plot` command: every figure is written as a
-non-blank image, atomically, without pyplot."""
+"""Figures (rodopt.plotting): every figure is written as a non-blank image, atomically,
+without pyplot. (`rodopt plot` and `rodopt convergence --plot`: tests/test_cli.py.)"""
 import os
 import subprocess
 import sys
@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt.cli import main
 from rodopt.problems.convergence import ConvergenceTable, convergence_table
 from rodopt.problems.registry import load_problem
 from rodopt.report.plotting import plot_branch, plot_convergence, plot_result, plot_speed_vs_error
@@ -177,6 +176,47 @@ def test_plot_speed_vs_error(tmp_path):
         plot_speed_vs_error([{"label": "a", "seconds": 1.0}], None)
 
 
+def _series(fig) -> dict:
+    """label -> (colour as RGBA, marker, linestyle, marker face colour) of the drawn series."""
+    from matplotlib.colors import to_rgba
+    return {ln.get_label(): (to_rgba(ln.get_color()), ln.get_marker(), ln.get_linestyle(),
+                             ln.get_markerfacecolor())
+            for ln in fig.axes[0].get_lines() if not ln.get_label().startswith("_")}
+
+
+def test_plot_speed_vs_error_styles_are_distinct_and_peers_dashed():
+    """The study's figure: every series its own (colour, marker, linestyle); rodopt's
+    variants solid with filled markers, the peers dashed with hollow markers and colours
+    none of rodopt's variants use; the same label keeps its style whatever the row order."""
+    from matplotlib.colors import to_rgba
+
+    from rodopt.report.study import VARIANTS
+    peers = ["scipy solve_bvp", "scipy SLSQP (same energy)", "PyElastica"]
+    labels = list(VARIANTS) + peers
+    rows = [{"label": lab, "seconds": 1e-3 * (i + 1) * k, "error": 1e-4 / k ** 2}
+            for i, lab in enumerate(labels) for k in (1, 2)]
+    styles = _series(plot_speed_vs_error(rows))
+    assert sorted(styles) == sorted(labels)
+    assert len({s[:3] for s in styles.values()}) == len(labels)
+    for lab, (color, _, ls, face) in styles.items():
+        if lab in peers:
+            assert ls == "--" and face == "none", lab
+        else:
+            assert ls == "-" and to_rgba(face) == color, lab
+    assert not {styles[p][0] for p in peers} & {styles[v][0] for v in VARIANTS}
+    assert _series(plot_speed_vs_error(rows[::-1])) == styles
+    # a label keeps its style in another figure when no other label there wants its slot
+    alone = _series(plot_speed_vs_error([r for r in rows if r["label"] == "scipy solve_bvp"]))
+    assert alone["scipy solve_bvp"] == styles["scipy solve_bvp"]
+
+
+def test_plot_speed_vs_error_custom_ours():
+    rows = [{"label": lab, "seconds": 1e-3 * k, "error": 1e-4 / k} for lab in ("mine", "theirs")
+            for k in (1, 2)]
+    styles = _series(plot_speed_vs_error(rows, ours=lambda lab: lab == "mine"))
+    assert styles["mine"][2] == "-" and styles["theirs"][2] == "--"
+
+
 def test_failed_write_keeps_the_old_file(cantilever, tmp_path, monkeypatch):
     """A savefig that dies half-way leaves the previous image and no temporary file."""
     prob, res = cantilever
@@ -205,70 +245,3 @@ def test_import_is_lazy_and_pyplot_untouched(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert_image_not_blank(tmp_path / "x.png")
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def test_cli_plot(capsys, tmp_path):
-    out = tmp_path / "shape.png"
-    code, text, _ = run(capsys, "plot", "euler-pinned", "--N", "30", "--set", "delta=0.5",
-                        "--out", out)
-    assert code == 0 and f"wrote {out}" in text
-    assert_image_not_blank(out)
-    code, text, _ = run(capsys, "plot", "--N", "30", "--out", tmp_path / "j.svg", "--json")
-    import json
-    rec = json.loads(text)
-    assert code == 0 and rec["plot"] == str(tmp_path / "j.svg") and rec["success"]
-    assert (tmp_path / "j.svg").read_text().lstrip().startswith("<?xml")
-
-
-def test_cli_plot_default_name(capsys, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    code, text, _ = run(capsys, "plot", "--N", "30")
-    assert code == 0 and "wrote cantilever-tip-load.png" in text
-    assert_image_not_blank(tmp_path / "cantilever-tip-load.png")
-
-
-def test_cli_plot_failed_solve_still_plots(capsys, tmp_path):
-    f = tmp_path / "hard.toml"
-    f.write_text('description = "x"\n[end]\ntype = "free"\nforce = [0, -50, 0]\n'
-                 '[solve]\nmax_iter = 1\n')
-    out = tmp_path / "hard.png"
-    code, text, _ = run(capsys, "plot", f, "--N", "30", "--out", out)
-    assert code == 1 and "max_iter" in text and f"wrote {out}" in text
-    assert_image_not_blank(out)
-
-
-def test_cli_plot_bad_input(capsys, tmp_path):
-    code, _, err = run(capsys, "plot", "no-such-problem", "--out", tmp_path / "x.png")
-    assert code == 2 and "unknown problem" in err
-    code, _, err = run(capsys, "plot", "--N", "30", "--out", tmp_path / "x.jpg")
-    assert code == 2 and "expected a file ending in .png, .pdf, .svg" in err
-    code, _, err = run(capsys, "plot", "--N", "30", "--out", tmp_path / "nodir" / "x.png")
-    assert code == 2 and "does not exist" in err
-    code, _, err = run(capsys, "plot", "--set", "alpha", "--out", tmp_path / "x.png")
-    assert code == 2 and "--set expects key=value" in err
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_cli_convergence_plot(capsys, tmp_path):
-    out = tmp_path / "conv.png"
-    code, text, _ = run(capsys, "convergence", "cantilever-tip-load", "--Ns", "10,20,40",
-                        "--plot", out)
-    assert code == 0 and f"wrote {out}" in text
-    assert_image_not_blank(out)
-    code, _, err = run(capsys, "convergence", "cantilever-tip-load", "--plot", tmp_path / "c.txt")
-    assert code == 2 and "--plot" in err
-
-
-@pytest.mark.parametrize("cmd", ["plot", "export"])
-def test_help_has_examples(capsys, cmd):
-    with pytest.raises(SystemExit) as e:
-        main([cmd, "--help"])
-    assert e.value.code == 0
-    text = capsys.readouterr().out
-    assert "example" in text and f"rodopt {cmd} " in text

@@ -1,5 +1,9 @@
 """Arithmetic expressions in problem files, evaluated without ``eval``: numbers,
-parameter names, ``+ - * / **``, unary minus, and a few functions."""
+parameter names, ``+ - * / **``, unary minus, and a few functions.
+
+Expressions are limited to ``MAX_LENGTH`` characters and ``MAX_DEPTH`` levels of nesting
+(an arbitrarily long or deep expression would otherwise exhaust the parser's memory or
+Python's recursion limit), and every intermediate value must be a real number."""
 from __future__ import annotations
 
 import ast
@@ -14,18 +18,48 @@ FUNCTIONS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqr
              "degrees": math.degrees, "atan2": math.atan2, "asin": math.asin,
              "acos": math.acos, "atan": math.atan}
 CONSTANTS = {"pi": math.pi, "e": math.e}
+#: the longest expression accepted, in characters
+MAX_LENGTH = 1000
+#: the deepest nesting accepted, counted in the syntax tree (``-(a + b*c)`` has depth 5:
+#: the expression, ``-``, ``+``, ``*`` and a name; a sum of n terms has depth n + 1)
+MAX_DEPTH = 100
+
+
+def _depth(tree: ast.AST) -> int:
+    """Depth of the syntax tree, computed without recursion."""
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(node)
+                     if not isinstance(child, (ast.operator, ast.unaryop, ast.expr_context)))
+    return deepest
+
+
+def _real(value, text: str, where: str) -> float:
+    if isinstance(value, complex):
+        raise ValueError(f"{where}: {text!r} is not a real number (an intermediate value is "
+                         f"complex, {value!r}: e.g. a negative number to a fractional power)")
+    return value
 
 
 def evaluate(text: str, names: dict[str, float], where: str) -> float:
     """Value of the expression ``text`` with parameters ``names``.
 
     Raises ``ValueError`` mentioning ``where`` (file and key) for syntax errors, unknown
-    names, disallowed constructs, or a non-finite result.
+    names, disallowed constructs, an expression longer than ``MAX_LENGTH`` characters or
+    nested deeper than ``MAX_DEPTH``, a complex or a non-finite result.
     """
+    if len(text) > MAX_LENGTH:
+        raise ValueError(f"{where}: expression of {len(text)} characters is too long "
+                         f"(at most {MAX_LENGTH}): {text[:40]!r}...")
     try:
         tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError:
+    except (SyntaxError, RecursionError, MemoryError):
         raise ValueError(f"{where}: cannot parse expression {text!r}") from None
+    if _depth(tree) > MAX_DEPTH:
+        raise ValueError(f"{where}: expression nested too deeply (more than {MAX_DEPTH} levels): "
+                         f"{text[:40]!r}...")
 
     def ev(node):
         if isinstance(node, ast.Expression):
@@ -41,7 +75,7 @@ def evaluate(text: str, names: dict[str, float], where: str) -> float:
             raise ValueError(f"{where}: unknown name {node.id!r} in {text!r} "
                              f"(parameters: {', '.join(sorted(names)) or 'none'})")
         if isinstance(node, ast.BinOp) and type(node.op) in _BIN:
-            return _BIN[type(node.op)](ev(node.left), ev(node.right))
+            return _real(_BIN[type(node.op)](ev(node.left), ev(node.right)), text, where)
         if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
             return _UNARY[type(node.op)](ev(node.operand))
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
@@ -56,7 +90,7 @@ def evaluate(text: str, names: dict[str, float], where: str) -> float:
 
     try:
         value = ev(tree)
-    except (ZeroDivisionError, OverflowError, TypeError) as exc:
+    except (ZeroDivisionError, OverflowError, TypeError, RecursionError) as exc:
         raise ValueError(f"{where}: cannot evaluate {text!r}: {exc}") from None
     if not math.isfinite(value):
         raise ValueError(f"{where}: {text!r} evaluates to {value}")

@@ -12,6 +12,28 @@ DEFAULT_NS = (25, 50, 100, 200, 400)
 QUANTITIES = ("energy", "shape", "tip", "reaction")
 
 
+def check_Ns(Ns, name: str = "Ns") -> list:
+    """``Ns`` as a list of ints, or ``ValueError`` naming ``name`` unless they are at least
+    two positive integers in strictly increasing order (a fitted order needs distinct N;
+    repeated N would fit a slope to one point)."""
+    try:
+        values = list(Ns)
+    except TypeError:
+        raise ValueError(f"{name} must be a sequence of integers, got {Ns!r}") from None
+    for n in values:
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"{name} must be positive integers, got {n!r} in {values!r}")
+    values = [int(n) for n in values]
+    if len(values) < 2:
+        raise ValueError(f"{name} needs at least 2 distinct values to fit an order, got {values!r}")
+    bad = next((i for i in range(1, len(values)) if values[i] <= values[i - 1]), None)
+    if bad is not None:
+        what = "repeats" if values[bad] == values[bad - 1] else "is smaller than the one before it"
+        raise ValueError(f"{name} must be strictly increasing, but {values[bad]} {what} "
+                         f"(got {', '.join(map(str, values))})")
+    return values
+
+
 def fitted_order(Ns: Sequence[int], errors: Sequence[float]) -> float:
     """Minus the least-squares slope of log(error) against log(N) (nan if < 2 points)."""
     e = np.asarray(errors, float)
@@ -76,8 +98,11 @@ class ConvergenceTable:
 
 def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: bool = False,
                       **solve_options) -> ConvergenceTable:
-    """Solve ``problem`` (a ``rodopt.problems.Problem``) at each N and compare."""
-    Ns = list(Ns or DEFAULT_NS)
+    """Solve ``problem`` (a ``rodopt.problems.Problem``) at each N and compare.
+
+    ``Ns`` (default ``DEFAULT_NS``) must be at least two strictly increasing positive
+    integers (``ValueError`` otherwise, before anything is solved)."""
+    Ns = check_Ns(DEFAULT_NS if Ns is None else Ns)
     errs = {q: [] for q in QUANTITIES}
     its, secs, stats = [], [], []
     t0 = time.perf_counter()

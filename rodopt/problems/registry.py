@@ -24,16 +24,21 @@ File format (every key; see ``problems/README.md`` for units and an example)::
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 import os
 import sys
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
 
+from rodopt.discrete.energy import VARIANTS
+from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MAX_EDGES, MODELS, classify, support_kind
 from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
+from rodopt.validate import choice
 
 from . import _expr
 from .compare import Comparison, compare
@@ -54,6 +59,20 @@ SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol",
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
                    "reaction_cap", "skip_energy_order", "skip_shape_order", "note"}
 STRING_KEYS = {"type", "form"}
+#: the allowed values of the string options of ``[solve]`` (defined by the solver)
+SOLVE_CHOICES = {"length_mode": LENGTH_MODES, "variant": VARIANTS, "clamp": CLAMP_FORMS,
+                 "model": MODELS, "initial": ("default", "reference")}
+#: relative tolerance of the reference's L, B, C against the rod's (load time)
+STIFFNESS_RTOL = 1e-9
+#: a reference whose end positions (tangents) differ from the scene's by more than this
+#: times L (in norm) draws a warning (``Problem.reference_warnings``)
+GEOMETRY_TOL = 1e-6
+
+
+def user_problem_dir() -> Optional[Path]:
+    """The folder named by ``$RODOPT_PROBLEMS`` (None if unset or not a folder)."""
+    d = os.environ.get("RODOPT_PROBLEMS")
+    return Path(d) if d and Path(d).is_dir() else None
 
 
 def problem_dirs() -> list[Path]:
@@ -70,24 +89,50 @@ def problem_dirs() -> list[Path]:
 
 def problem_names() -> list[str]:
     """Names of the built-in problems (file stems of ``problems/*.toml``)."""
-    names = set()
+    return list(problem_files())
+
+
+def problem_files() -> dict[str, Path]:
+    """``name -> file`` of the listed problems, the file a name resolves to (first match in
+    ``problem_dirs()`` order)."""
+    files: dict[str, Path] = {}
     for d in problem_dirs():
-        names.update(p.stem for p in d.glob("*.toml") if not p.stem.startswith("_"))
-    return sorted(names)
+        for p in sorted(d.glob("*.toml")):
+            if not p.stem.startswith("_"):
+                files.setdefault(p.stem, p)
+    return dict(sorted(files.items()))
 
 
 def _locate(name: str) -> Path:
-    p = Path(name)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ValueError(f"problem file {name!r} does not exist")
-        return p
-    for d in problem_dirs():
-        f = d / f"{name}.toml"
-        if f.is_file():
-            return f
+    try:
+        p = Path(name)
+        if p.suffix == ".toml" or p.exists():
+            if not p.is_file():
+                raise ValueError(f"problem file {name!r} does not exist")
+            return p
+        for d in problem_dirs():
+            f = d / f"{name}.toml"
+            if f.is_file():
+                return f
+    except OSError as exc:  # e.g. a name longer than the file system allows
+        raise ValueError(f"problem {name[:60]!r}{'...' if len(name) > 60 else ''}: "
+                         f"cannot look it up: {exc.strerror or exc}") from None
     raise ValueError(f"unknown problem {name!r}; known: {', '.join(problem_names())} "
                      "(or give a path to a .toml file)")
+
+
+def _read(path: Path) -> str:
+    """The text of a problem file; ``ValueError`` naming it if unreadable or not UTF-8."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{path.name}: cannot read the file: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ValueError(f"{path.name}: not valid UTF-8 text (line {line}, byte {exc.start}: "
+                         f"{exc.reason}); TOML files must be UTF-8") from None
 
 
 class _Eval:
@@ -128,7 +173,7 @@ def _support(ev: _Eval, key: str, t) -> Any:
     if not isinstance(t, dict) or "type" not in t:
         raise ValueError(f"{ev.where(key)}: expected a table with type = 'clamp' | 'pin' | 'free'")
     kind = t["type"]
-    if kind not in SUPPORT_KEYS:
+    if not isinstance(kind, str) or kind not in SUPPORT_KEYS:
         raise ValueError(f"{ev.where(key + '.type')}: expected 'clamp', 'pin' or 'free', got {kind!r}")
     ev.table(key, t, SUPPORT_KEYS[kind])
     kw = {}
@@ -150,13 +195,106 @@ def _support(ev: _Eval, key: str, t) -> Any:
         raise ValueError(f"{ev.where(key)}: {exc}") from None
 
 
+def _solution_types() -> tuple:
+    from rodopt.references import PlanarSolution, SpatialSolution
+    return PlanarSolution, SpatialSolution
+
+
+@functools.lru_cache(maxsize=None)
+def _reference_signature(function: str) -> Optional[dict]:
+    """``{argument: (is_number, default or Parameter.empty)}`` of a reference function: a function of
+    ``rodopt.references.__all__`` returning a continuum solution whose required arguments
+    are all numbers (None for any other name)."""
+    from rodopt import references
+    if function not in getattr(references, "__all__", ()):
+        return None
+    fn = getattr(references, function)
+    if not inspect.isfunction(fn):
+        return None
+    try:
+        hints = typing.get_type_hints(fn)
+    except Exception:  # an annotation that does not resolve: not one of ours
+        return None
+    ret = hints.get("return")
+    if not (isinstance(ret, type) and issubclass(ret, _solution_types())):
+        return None
+    out = {}
+    for p in inspect.signature(fn).parameters.values():
+        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            return None
+        number = hints.get(p.name) in (float, int)
+        if p.default is p.empty and not number:
+            return None  # needs e.g. a support object: cannot be given in a file
+        out[p.name] = (number, p.default)
+    return out
+
+
+def reference_functions() -> tuple:
+    """The names a ``[reference] function`` may take: functions of
+    ``rodopt.references`` that return a continuum solution and take numbers only."""
+    from rodopt import references
+    return tuple(n for n in references.__all__ if _reference_signature(n) is not None)
+
+
 @functools.lru_cache(maxsize=64)
 def _reference(function: str, args: tuple):
     from rodopt import references
-    if function not in getattr(references, "__all__", ()):
+    if _reference_signature(function) is None:
         raise ValueError(f"unknown reference function {function!r}; known: "
-                         f"{', '.join(getattr(references, '__all__', ()))}")
+                         f"{', '.join(reference_functions())}")
     return getattr(references, function)(**dict(args))
+
+
+def _read_reference(ev: _Eval, rod: Rod, data) -> tuple:
+    """``(function, ((arg, value), ...))`` of a ``[reference]`` table, checked against the
+    function's signature and the rod's L, B and C."""
+    rt = ev.table("reference", data, {"function", "args"})
+    fn = rt.get("function")
+    known = ", ".join(reference_functions())
+    if not isinstance(fn, str):
+        raise ValueError(f"{ev.where('reference.function')}: expected the name of a reference "
+                         f"function, one of: {known}")
+    sig = _reference_signature(fn)
+    if sig is None:
+        raise ValueError(f"{ev.where('reference.function')}: {fn!r} is not a reference function "
+                         f"(expected one of: {known})")
+    args_t = rt.get("args", {})
+    if not isinstance(args_t, dict):
+        raise ValueError(f"{ev.where('reference.args')}: expected a table")
+    numeric = [k for k, (number, _) in sig.items() if number]
+    for k in args_t:
+        if k not in sig:
+            raise ValueError(f"{ev.where(f'reference.args.{k}')}: {fn} has no argument {k!r} "
+                             f"(its arguments: {', '.join(numeric)})")
+        if not sig[k][0]:
+            raise ValueError(f"{ev.where(f'reference.args.{k}')}: {fn}'s argument {k!r} is not "
+                             "a number and cannot be given in a problem file")
+    missing = [k for k, (_, default) in sig.items() if default is inspect.Parameter.empty and k not in args_t]
+    if missing:
+        raise ValueError(f"{ev.where('reference.args')}: {fn} needs {', '.join(map(repr, missing))} "
+                         f"(its arguments: {', '.join(numeric)})")
+    args = {k: ev.scalar(f"reference.args.{k}", v) for k, v in args_t.items()}
+    # the reference's rod must be the scene's: cheap to check before anything is computed
+    for k, attr, what in (("L", "length", "rod length"), ("B", "bending", "bending stiffness"),
+                          ("C", "twisting", "twist stiffness")):
+        if k not in sig:
+            continue
+        value = args.get(k, sig[k][1])
+        ours = getattr(rod, attr)
+        if isinstance(value, (int, float)) and not math.isclose(value, ours, rel_tol=STIFFNESS_RTOL):
+            given = f"reference.args.{k} = {value:g}" if k in args else f"{fn}'s default {k} = {value:g}"
+            raise ValueError(f"{ev.where('reference')}: {given} differs from the {what} rod.{attr} = "
+                             f"{ours:g}; the reference must describe the same rod")
+    return fn, tuple(sorted(args.items()))
+
+
+def _vec(v, scale: float) -> str:
+    """A 3-vector for a message, entries below 1e-12·scale shown as 0."""
+    return "(" + ", ".join(f"{(x if abs(x) > 1e-12 * scale else 0.0):.6g}" for x in np.asarray(v)) + ")"
+
+
+def _describe_ends(kinds) -> str:
+    return "a closed ring" if kinds == ("ring", "ring") else f"{kinds[0]}/{kinds[1]} ends"
 
 
 @dataclass
@@ -187,12 +325,88 @@ class Problem:
     _reference_spec: Optional[tuple] = field(default=None, repr=False)
 
     @property
+    def has_reference(self) -> bool:
+        """Whether the file has a ``[reference]`` (without computing it)."""
+        return self._reference_spec is not None
+
+    @property
     def reference(self):
-        """The continuum reference solution (computed on first use, cached)."""
+        """The continuum reference solution (computed on first use, cached).
+
+        Raises ``ValueError`` naming the file if it cannot be computed at these parameters
+        or does not fit the scene (other ends, another length; see ``problems/README.md``).
+        """
         if self._reference_spec is None:
             return None
         fn, args = self._reference_spec
-        return _reference(fn, args)
+        call = f"{fn}({', '.join(f'{k}={v:g}' for k, v in args)})"
+        try:
+            ref = _reference(fn, args)
+        except (TypeError, ValueError, ArithmeticError, RuntimeError) as exc:
+            raise ValueError(f"{self.path.name}: reference: {call} cannot be computed: {exc}") from None
+        if not isinstance(ref, _solution_types()):
+            raise ValueError(f"{self.path.name}: reference: {call} is not a continuum solution")
+        self._check_reference(ref, fn)
+        return ref
+
+    def _scene_kinds(self) -> tuple:
+        if isinstance(self.scene, Ring):
+            return ("ring", "ring")
+        return (support_kind(self.scene.start), support_kind(self.scene.end))
+
+    def _check_reference(self, ref, fn: str) -> None:
+        """The decidable mismatches between the reference and the scene: the kinds of the
+        ends (a planar reference knows them all; a spatial one its clamps) and the length."""
+        PlanarSolution, _ = _solution_types()
+        where = f"{self.path.name}: reference: {fn}"
+        L = self.scene.rod.length
+        if not math.isclose(ref.L, L, rel_tol=STIFFNESS_RTOL):
+            raise ValueError(f"{where} is for a rod of length {ref.L:g}, the scene's rod has length {L:g}")
+        kinds = self._scene_kinds()
+        if isinstance(ref, PlanarSolution):
+            ref_kinds = tuple(ref.supports)
+            ok = ref_kinds == kinds
+        elif not ref.clamps and not ref.reactions:  # a closed rod: no supports at all
+            ref_kinds, ok = ("ring", "ring"), kinds == ("ring", "ring")
+        else:
+            ref_kinds = tuple("clamp" if n in ref.clamps else "unclamped" for n in ("start", "end"))
+            ok = kinds != ("ring", "ring") and all((r == "clamp") == (k == "clamp")
+                                                    for r, k in zip(ref_kinds, kinds))
+        if not ok:
+            raise ValueError(f"{where} is for a rod with {_describe_ends(ref_kinds)}, but the scene "
+                             f"has {_describe_ends(kinds)}; choose the reference of this scene")
+
+    def reference_warnings(self) -> list:
+        """Mismatches between the reference and the scene that need not be mistakes (a
+        reference used as a start on another branch, say) and are only reported: fixed ends
+        or clamp tangents at other places, a planar reference for a spatial scene. Computes
+        the reference (``ValueError`` as for ``reference``)."""
+        ref = self.reference
+        if ref is None or isinstance(self.scene, Ring):
+            return []
+        PlanarSolution, _ = _solution_types()
+        fn = self._reference_spec[0]
+        L, out = self.scene.rod.length, []
+        if isinstance(ref, PlanarSolution):
+            try:
+                if classify(self.scene) != "planar":
+                    out.append(f"{self.path.name}: reference {fn} is planar but the scene is not "
+                               "(data out of the xy-plane or imposed twist)")
+            except ValueError:
+                pass
+        for name, s, at in (("start", self.scene.start, 0.0), ("end", self.scene.end, L)):
+            if isinstance(s, (Clamp, Pin)) and s.slide is None:
+                u = np.asarray(ref.shape([at]))[0]
+                if np.linalg.norm(u - np.asarray(s.position)) > GEOMETRY_TOL * L:
+                    out.append(f"{self.path.name}: reference {fn} has its {name} at {_vec(u, L)}, "
+                               f"the scene's {name}.position is {_vec(s.position, L)}")
+            if isinstance(s, Clamp):
+                t = np.asarray(ref.tangent([at]) if isinstance(ref, PlanarSolution)
+                               else np.asarray(ref.frames([at]))[:, :, 0])[0]
+                if np.linalg.norm(t - np.asarray(s.tangent)) > GEOMETRY_TOL:
+                    out.append(f"{self.path.name}: reference {fn} has the tangent {_vec(t, 1.0)} at "
+                               f"the {name}, the scene's {name}.tangent is {_vec(s.tangent, 1.0)}")
+        return out
 
     def solve(self, N: Optional[int] = None, **options):
         """Solve at ``N`` edges (default from the file) with ``rodopt.solve`` options."""
@@ -205,6 +419,8 @@ class Problem:
         if isinstance(init, str):
             if init == "reference":
                 ref = self.reference
+                if ref is None:
+                    raise ValueError(f"{self.path.name}: initial = 'reference' needs a [reference]")
                 init = ref.shape if not isinstance(self.scene, Ring) else \
                     ref.shape(np.linspace(0, self.scene.rod.length, N + 1))
             elif init == "default":
@@ -212,7 +428,11 @@ class Problem:
             else:
                 raise ValueError(f"{self.path.name}: solve.initial: expected 'default' or "
                                  f"'reference', got {init!r}")
-        return solve(self.scene, N, initial=init, **opts)
+        try:
+            return solve(self.scene, N, initial=init, **opts)
+        except ValueError as exc:  # an option or N the solver refuses: name the file
+            msg = str(exc)
+            raise ValueError(msg if msg.startswith(self.path.name) else f"{self.path.name}: {msg}") from None
 
     def compare(self, result) -> Comparison:
         """Errors of ``result`` against this problem's reference."""
@@ -232,7 +452,7 @@ def load_problem(name: str, **overrides) -> Problem:
     """
     path = _locate(name)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(_read(path))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path.name}: not valid TOML: {exc}") from None
     bad = sorted(set(data) - TOP_KEYS)
@@ -249,7 +469,12 @@ def load_problem(name: str, **overrides) -> Problem:
     for k, v in raw_params.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ValueError(f"{path.name}: parameters.{k}: expected a number, got {v!r}")
-        params[k] = float(v)
+        try:
+            params[k] = float(v)
+        except OverflowError:  # an integer beyond the range of a double
+            params[k] = math.inf
+        if not math.isfinite(params[k]):
+            raise ValueError(f"{path.name}: parameters.{k}: expected a finite number, got {v!r}")
     for k, v in overrides.items():
         if k not in params:
             raise ValueError(f"{path.name}: unknown parameter {k!r} "
@@ -267,6 +492,8 @@ def load_problem(name: str, **overrides) -> Problem:
         if k in params:
             raise ValueError(f"{path.name}: derived.{k}: shadows a parameter of the same name")
         params[k] = _Eval(path, params).scalar(f"derived.{k}", v)
+        if not math.isfinite(params[k]):
+            raise ValueError(f"{path.name}: derived.{k}: expected a finite number, got {v!r}")
     ev = _Eval(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
     rod_kw = {k: ev.scalar(f"rod.{k}", v) for k, v in rod_t.items()}
@@ -304,30 +531,33 @@ def load_problem(name: str, **overrides) -> Problem:
             scene = Scene(rod, start, end, tuple(loads))
         except ValueError as exc:
             raise ValueError(f"{path.name}: {exc}") from None
-    ref_spec = None
-    if "reference" in data:
-        rt = ev.table("reference", data["reference"], {"function", "args"})
-        fn = rt.get("function")
-        if not isinstance(fn, str):
-            raise ValueError(f"{path.name}: reference.function: expected a name in rodopt.references")
-        args_t = rt.get("args", {})
-        if not isinstance(args_t, dict):
-            raise ValueError(f"{path.name}: reference.args: expected a table")
-        ref_spec = (fn, tuple(sorted((k, ev.scalar(f"reference.args.{k}", v))
-                                     for k, v in args_t.items())))
+        try:
+            classify(scene)  # refuses e.g. an end moment out of the plane
+        except ValueError as exc:
+            keys = [k for k, s in (("start", start), ("end", end))
+                    if isinstance(s, Free) and s.moment != 0.0]
+            raise ValueError(f"{path.name}: {keys[0] + '.moment: ' if keys else ''}{exc}") from None
+    ref_spec = _read_reference(ev, rod, data["reference"]) if "reference" in data else None
     solve_t = ev.table("solve", data.get("solve", {}), SOLVE_KEYS)
     opts = {}
     for k, v in solve_t.items():
         if k in ("N", "max_iter"):
-            if isinstance(v, bool) or not isinstance(v, int):
-                raise ValueError(f"{path.name}: solve.{k}: expected an integer, got {v!r}")
+            lo, hi = 1, (MAX_EDGES if k == "N" else None)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
+                rng = f"from {lo} to {hi:,}" if hi is not None else f">= {lo}"
+                raise ValueError(f"{path.name}: solve.{k}: expected an integer {rng}, got {v!r}")
             opts[k] = v
         elif k == "tol":
             opts[k] = ev.scalar("solve.tol", v)
+            if not opts[k] > 0:
+                raise ValueError(f"{path.name}: solve.tol: expected a number > 0, got {v!r}")
         else:
-            if not isinstance(v, str):
-                raise ValueError(f"{path.name}: solve.{k}: expected a string, got {v!r}")
-            opts[k] = v
+            try:
+                opts[k] = choice(f"{path.name}: solve.{k}", v, SOLVE_CHOICES[k])
+            except ValueError as exc:
+                raise ValueError(str(exc).replace(" must be one of ", ": expected one of ", 1)) from None
+    if opts.get("initial") == "reference" and ref_spec is None:
+        raise ValueError(f"{path.name}: solve.initial: 'reference' needs a [reference] table")
     reg = ev.table("regression", data.get("regression", {}), REGRESSION_KEYS)
     notes = data.get("notes", "")
     if not isinstance(notes, str):
