@@ -24,6 +24,7 @@ import numpy as np
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MODELS
 from rodopt.report.export import FORMATS as EXPORT_FORMATS
+from rodopt.report.figure import FORMATS as FIGURE_FORMATS
 
 DEFAULT_PROBLEM = "cantilever-tip-load"
 
@@ -67,8 +68,6 @@ EXAMPLES = {
 #: the image formats the CLI writes (rodopt.report.plotting writes whatever matplotlib
 #: does; the CLI offers the three that need nothing beyond matplotlib and are checked before
 #: solving)
-PLOT_FORMATS = ("png", "pdf", "svg")
-
 
 def _parse_sets(items: Optional[list]) -> dict:
     out = {}
@@ -223,7 +222,7 @@ def cmd_plot(args) -> int:
     prob = _load(args)
     if out is None:
         out = f"{prob.name}.png"
-    _check_out(out, PLOT_FORMATS, "--out")
+    _check_out(out, FIGURE_FORMATS, "--out")
     if args.frames_every is not None and args.frames_every < 0:
         raise ValueError(f"--frames-every must be >= 0, got {args.frames_every}")
     res = prob.solve(args.N, **_solve_options(args))
@@ -259,7 +258,7 @@ def _report_written(args, prob, res, fields: dict, wrote: str, unconverged_note:
 def cmd_convergence(args) -> int:
     from rodopt.problems.convergence import check_Ns, convergence_table
     if args.plot:
-        _check_out(args.plot, PLOT_FORMATS, "--plot")
+        _check_out(args.plot, FIGURE_FORMATS, "--plot")
     try:
         Ns = [int(n) for n in args.Ns.split(",")] if args.Ns else None
     except ValueError:
@@ -353,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description=_para(REFERENCE_HELP), epilog=EXAMPLES["plot"], formatter_class=fmt)
     _problem_arguments(s)
     s.add_argument("--out", metavar="FILE", help="image to write, "
-                   + "/".join(f".{f}" for f in PLOT_FORMATS)
+                   + "/".join(f".{f}" for f in FIGURE_FORMATS)
                    + " (default NAME.png in the current directory; an existing file is replaced)")
     s.add_argument("--frames-every", dest="frames_every", type=int, metavar="K",
                    help="draw the material frame at every K-th edge (default: ~12 frames; 0: none)")

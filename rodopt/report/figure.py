@@ -9,6 +9,8 @@ from .atomic import atomic_open
 
 #: resolution of written raster figures, dots per inch
 DPI = 120
+#: the formats rodopt writes figures in (matplotlib knows more, e.g. pgf, which needs LaTeX)
+FORMATS = ("png", "pdf", "svg")
 
 
 def new_figure(figsize=(7.0, 5.2)):
