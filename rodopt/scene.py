@@ -200,6 +200,14 @@ class Clamp:
         ``"node"``: the clamp acts at the node through a ghost tangent with a half-cell
         bending term (second order, default).  ``"edge"``: the paper's discrete clamp,
         the end edge is fixed along ``tangent`` (first order).
+    torque : float, optional
+        If given, the clamp holds the tangent but its frame turns freely about it under
+        this dead axial torque (force × length, right-handed about ``tangent``), instead
+        of being held at ``turns`` (which is then where the rotation is counted from).
+        The work is ``torque × rotation``, the rotation tracked continuously (several
+        turns are several turns): conservative, so torque–rotation curves are
+        equilibria.  A dead moment of fixed direction at a free end is not (see
+        ``Free.moment``).
     """
 
     position: Vec3 = (0.0, 0.0, 0.0)
@@ -209,9 +217,12 @@ class Clamp:
     slide: Optional[Vec3] = None
     force: Vec3 = (0.0, 0.0, 0.0)
     form: str = "node"
+    torque: Optional[float] = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.torque is not None:
+            set_(self, "torque", finite_scalar("Clamp.torque", self.torque))
         set_(self, "position", vector3("Clamp.position", self.position))
         t = np.array(vector3("Clamp.tangent", self.tangent, unit=True))
         set_(self, "tangent", tuple(float(v) for v in t))
@@ -286,7 +297,15 @@ class Free:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "force", vector3("Free.force", self.force))
-        object.__setattr__(self, "moment", finite_scalar("Free.moment", self.moment))
+        m = self.moment
+        if isinstance(m, (tuple, list, np.ndarray)):
+            raise ValueError(
+                "Free.moment must be a number (a moment about +z in a planar scene): a dead moment of "
+                "fixed direction at a free end in 3D is not conservative (Ziegler; Argyris et al. 1979: "
+                "its load stiffness is not symmetric), so no energy has it as its gradient and an "
+                "energy minimiser cannot apply it; use Clamp(..., torque=M) for an axial torque at an "
+                "end whose tangent is held")
+        object.__setattr__(self, "moment", finite_scalar("Free.moment", m))
 
 
 @dataclass(frozen=True)
@@ -384,6 +403,9 @@ class Scene:
 
     def _check_supports(self) -> None:
         a, b, L = self.start, self.end, self.rod.length
+        if all(isinstance(c, Clamp) and c.torque is not None for c in (a, b)):
+            raise ValueError("Scene.start and Scene.end both carry a torque: the rod would spin freely "
+                             "about its axis; hold one of the clamps' rotation (torque=None)")
         if not (_fixes_position(a) or _fixes_position(b)):
             raise ValueError("Scene.start and Scene.end are both Free: at least one end must be "
                              "a Clamp or a Pin (otherwise the rod floats away)")

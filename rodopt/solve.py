@@ -18,11 +18,51 @@ from rodopt.nlp.structure import structure_of
 
 from .result import Result, Solution
 from .scene import Ring, Scene
-from .validate import choice, flag
+from .validate import choice, flag, vector3
 
 #: a scene held farther than this many rod lengths from the origin is solved relative to
 #: its anchor (at 1e15 L the digits of the shape are lost to cancellation in x₀ + Σ r t)
 FAR = 100.0
+
+
+#: what ``solve(seek=...)`` can look for
+SEEK_MODES = ("stable",)
+#: at most this many escapes along negative modes
+SEEK_STEPS = 6
+#: amplitudes tried along a mode, as the largest node displacement in units of L
+SEEK_AMPLITUDES = (0.05, 0.2, 0.5)
+
+
+def seek_stable(res: Result, resolve, prefer: Optional[np.ndarray]) -> Result:
+    """From the solved ``res``, step along the most negative mode and solve again
+    (``resolve(initial)``) while the point is unstable; a step is taken only if it lands
+    on a converged point of lower energy.  Records the steps in ``stats.extra["seek"]``."""
+    steps = []
+    L = res.scene.rod.length
+    for _ in range(SEEK_STEPS):
+        if not res.success or res.stability.verdict != "unstable":
+            break
+        mode = res.stability.modes[0]
+        signs = (1.0, -1.0)
+        if prefer is not None:
+            signs = (1.0, -1.0) if float(mode[-1] @ prefer) >= 0.0 else (-1.0, 1.0)
+        found = None
+        for amp in SEEK_AMPLITUDES:
+            for sign in signs:
+                new = resolve(res.positions + sign * amp * L * mode)
+                if new.success and new.energy < res.energy - 1e-12 * max(1.0, abs(res.energy)):
+                    found = (new, sign, amp)
+                    break
+            if found:
+                break
+        if found is None:
+            break
+        new, sign, amp = found
+        steps.append({"mode": 0, "sign": sign, "amplitude": amp, "eigenvalue": float(res.stability.smallest),
+                      "from_energy": res.energy, "to_energy": new.energy})
+        res = new
+    res.stats.extra["seek"] = {"steps": steps, "verdict": str(res.stability.verdict) if res.success else "unknown"}
+    return res
 
 
 def is_far(scene) -> bool:
@@ -73,7 +113,8 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
           tol: float = 1e-10, max_iter: int = 500, verbose: bool = False,
           ipopt: Optional[dict] = None, mesh_bound: float = 2.0,
           penalty: tuple = (1.0, 0.5), richardson: Optional[int] = None,
-          graph: str = "mx", jit: bool = False) -> Result:
+          graph: str = "mx", jit: bool = False, seek: Optional[str] = None,
+          prefer=None) -> Result:
     """Compute an equilibrium of ``scene`` with ``N`` edges.
 
     Parameters
@@ -115,6 +156,16 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         error estimates are in ``res.stats.extra["richardson"]``.  Levels that land on
         different equilibria are re-solved along the N level's branch, and otherwise give
         status ``mixed_branches`` (never a success).
+    seek : {None, "stable"}
+        ``"stable"``: when the equilibrium found is unstable, step along its most
+        negative mode and solve again, until the point is stable (at most
+        ``SEEK_STEPS`` steps; ElasticRods escapes saddles along negative curvature the
+        same way).  The steps taken (mode, sign, amplitude, energy) are in
+        ``res.stats.extra["seek"]``; a result still unstable keeps its verdict.
+    prefer : (3,) array, optional
+        With ``seek``: of the two mirror branches a mode leads to, take the one whose
+        displacement of the last node points along ``prefer`` (default: the first
+        sign that lowers the energy, + first).
 
     Returns
     -------
@@ -124,6 +175,18 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
     choice("graph", graph, ("mx", "sx"))
     jit = flag("jit", jit)
+    if seek is not None:
+        choice("seek", seek, SEEK_MODES)
+        pref = None if prefer is None else np.asarray(vector3("prefer", prefer, unit=True))
+
+        def again(initial):
+            return solve(scene, N, length_mode=length_mode, variant=variant, clamp=clamp, model=model,
+                         initial=initial, tol=tol, max_iter=max_iter, verbose=verbose, ipopt=ipopt,
+                         mesh_bound=mesh_bound, penalty=penalty, richardson=richardson, graph=graph,
+                         jit=jit)
+        return seek_stable(again(initial), again, pref)
+    elif prefer is not None:
+        raise ValueError("prefer is used only with seek='stable'")
     if is_far(scene):
         d = scene.anchor
         res = solve(scene.translated(-d), N, length_mode=length_mode, variant=variant, clamp=clamp,

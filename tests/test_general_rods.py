@@ -170,3 +170,77 @@ def test_anisotropy_in_3d_is_framed_and_parametric():
     a, b = R.solve(make(2.0), 20), R.solve(make(5.0), 20)
     assert a.success and b.success and a.stats.model == "framed" and b.stats.reused
     assert a.energy != pytest.approx(b.energy)
+
+
+# --- twist under torque, and end moments in 3D -------------------------------------------
+
+def test_straight_rod_under_torque_and_tension():
+    """A straight rod between a clamp and a clamp sliding along its axis under tension T
+    and a dead axial torque M: twist rate M/C, end rotation M L/C (exact at any N: the
+    straight twisted rod is in the discrete space), energy −M²L/(2C) − T L, and the
+    supports exert ∓M about the axis.  Richardson gives the same."""
+    M, T, C = 2.0, 1.0, 0.7
+    sc = R.Scene(R.Rod(twisting=C), R.Clamp(),
+                 R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), force=(T, 0, 0), torque=M))
+    for res in (R.solve(sc, 30), R.solve(sc, 30, richardson=2)):
+        assert res.success and res.stats.model == "framed"
+        assert res.energy == pytest.approx(-0.5 * M * M / C - T, rel=1e-9)
+        np.testing.assert_allclose(res.reactions["start"].moment, [-M, 0, 0], atol=1e-8)
+        np.testing.assert_allclose(res.reactions["end"].moment, [M, 0, 0], atol=1e-8)
+    spin = res.solution.nlp.unpack(res.solution.x, res.solution.p).spin
+    assert spin[1] == pytest.approx(M / C, rel=1e-9)
+
+
+def test_torque_rotation_is_tracked_past_half_a_turn():
+    """Three turns of end rotation under torque are three turns, not their value mod 2π
+    (a tension of 300 B/L² keeps the straight rod stable: Greenhill needs M²/4B² − T/B > 4π²)."""
+    C, turns = 1.0, 3.0
+    M = 2 * math.pi * turns * C
+    sc = R.Scene(R.Rod(twisting=C), R.Clamp(),
+                 R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), force=(300.0, 0, 0), torque=M))
+    res = R.solve(sc, 60)
+    assert res.success
+    spin = res.solution.nlp.unpack(res.solution.x, res.solution.p).spin[1]
+    assert spin == pytest.approx(2 * math.pi * turns, rel=1e-9)
+    assert res.twist_energy == pytest.approx(0.5 * C * (2 * math.pi * turns) ** 2, rel=1e-9)
+
+
+def test_dead_moment_of_fixed_direction_is_refused_with_the_reason():
+    with pytest.raises(ValueError, match=r"not conservative .* Clamp\(\.\.\., torque=M\)"):
+        R.Free(moment=(0.0, 1.0, 0.0))
+
+
+# --- seek a stable equilibrium ---------------------------------------------------------------
+
+@pytest.mark.parametrize("alpha_deg,ratio", [(20, 1.01540), (60, 1.15172), (120, 1.88480), (160, 4.03009)])
+def test_seek_stable_finds_the_buckled_column(alpha_deg, ratio):
+    """Cantilever column under a dead axial load P/P_cr = (2K(k)/π)², k = sin(α/2): the
+    straight start converges to the straight, unstable equilibrium; seek='stable' steps
+    along the negative mode to the elastica with tip angle α (Euler; Timoshenko & Gere):
+    tip at L(2E/K − 1, ±2k/K).  prefer=+y picks the branch bending towards +y.  The tip
+    error is O(h²): below 3e-4 L at N = 100 (measured constant ~2, with margin)."""
+    from rodopt.references._elliptic import complete_e, complete_k
+    a = math.radians(alpha_deg)
+    k = math.sin(a / 2)
+    K, E = complete_k(k * k), complete_e(k * k)
+    assert (2 * K / math.pi) ** 2 == pytest.approx(ratio, abs=1e-5)
+    P = math.pi**2 / 4 * (2 * K / math.pi) ** 2
+    sc = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(-P, 0, 0)))
+    assert R.solve(sc, 100).stability.verdict == "unstable"
+    res = R.solve(sc, 100, seek="stable", prefer=(0, 1, 0))
+    assert res.success and res.stability.verdict == "stable"
+    steps = res.stats.extra["seek"]["steps"]
+    assert steps and steps[0]["eigenvalue"] < 0 and steps[-1]["to_energy"] < steps[0]["from_energy"]
+    np.testing.assert_allclose(res.tip, [2 * E / K - 1, 2 * k / K, 0], atol=3e-4)
+    mirror = R.solve(sc, 100, seek="stable", prefer=(0, -1, 0))
+    assert mirror.tip[1] == pytest.approx(-res.tip[1], rel=1e-6)
+
+
+def test_seek_validation():
+    sc = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -1, 0)))
+    with pytest.raises(ValueError, match=r"seek must be one of 'stable'"):
+        R.solve(sc, 10, seek="lowest")
+    with pytest.raises(ValueError, match=r"prefer is used only with seek='stable'"):
+        R.solve(sc, 10, prefer=(0, 1, 0))
+    res = R.solve(sc, 10, seek="stable")  # already stable: no step
+    assert res.stats.extra["seek"]["steps"] == []

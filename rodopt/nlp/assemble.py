@@ -128,19 +128,28 @@ def planar_frames(t: np.ndarray, scene: Scene) -> np.ndarray:
     return F
 
 
-def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float) -> dict:
+def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float,
+                 spin: Optional[np.ndarray] = None) -> dict:
     """Force and moment of each support from ``∂L/∂p`` (see ``rodopt.nlp.build``);
-    linear in ``dLdp`` for fixed ``p``."""
+    linear in ``dLdp`` for fixed ``p``.  ``spin``: the rotations of torque clamps (their
+    director enters the NLP as ``n' = cos φ n + sin φ t × n``, so ∂L/∂n' = R(φ) ∂L/∂n and
+    the path of t through n' is taken out of ∂L/∂t)."""
     ps = param_slices()
     out = {}
-    for tag, name, sup in (("s", "start", scene.start), ("e", "end", scene.end)):
+    for k, (tag, name, sup) in enumerate((("s", "start", scene.start), ("e", "end", scene.end))):
         if isinstance(sup, Free):
             continue
         force = dLdp[ps[f"pos_{tag}"]] * (B / L**2)
         moment = np.zeros(3)
         if isinstance(sup, Clamp):
             t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
-            m = cross3(t, dLdp[ps[f"tan_{tag}"]]) + cross3(n, dLdp[ps[f"nor_{tag}"]])
+            gt, gn = dLdp[ps[f"tan_{tag}"]], dLdp[ps[f"nor_{tag}"]]
+            if sup.torque is not None and spin is not None:
+                c, s = math.cos(spin[k]), math.sin(spin[k])
+                gn = c * gn + s * cross3(t, gn) + (1.0 - c) * (t @ gn) * t  # R(φ) ∂L/∂n
+                n = c * n + s * cross3(t, n)
+                gt = gt - s * cross3(p[ps[f"nor_{tag}"]], gn)
+            m = cross3(t, gt) + cross3(n, gn)
             m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
             moment = m * (B / L)
         out[name] = Reaction(force=force, moment=moment)
@@ -272,7 +281,7 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
     if finite:
         shape = level_shape(scene, st, nlp, p, x, post.x0)
         X, frames, theta = shape.X, shape.frames, shape.theta
-        reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L)
+        reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L, shape.state.spin)
         E_b, E_t, W = post.bending, post.twist, post.work
     else:
         E_b = E_t = W = math.nan

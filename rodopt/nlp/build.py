@@ -114,6 +114,10 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
         rows.append(("load_weight", N, -inf, inf))
     if st.end_moment:
         rows.append(("theta_end", 1, -inf, inf))
+    if st.start_torque:
+        rows.append(("spin_s", 1, -inf, inf))
+    if st.end_torque:
+        rows.append(("spin_e", 1, -inf, inf))
     slices, k = {}, 0
     for name, n, _, _ in rows:
         slices[name] = slice(k, k + n)
@@ -121,6 +125,11 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
     lb = np.concatenate([np.full(n, a) for _, n, a, _ in rows])
     ub = np.concatenate([np.full(n, b) for _, n, _, b in rows])
     return slices, lb, ub
+
+
+def spun_director(t, n, phi):
+    """The director ``n`` (⟂ ``t``) turned by ``phi`` about ``t``: ``cos φ n + sin φ t × n``."""
+    return ca.cos(phi) * n + ca.sin(phi) * ca.cross(t, n)
 
 
 @dataclass
@@ -300,6 +309,9 @@ def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows
     W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
     if st.end_moment:
         W += P["moment_e"] * V["theta_end"]
+    for tag, on in (("s", st.start_torque), ("e", st.end_torque)):
+        if on:  # a dead axial torque works on the clamp frame's rotation about its tangent
+            W += P[f"torque_{tag}"] * V[f"spin_{tag}"]
     if not st.distributed:
         return W
     q, T = P["load"][:dim], dirs.T
@@ -395,6 +407,9 @@ class RodNLP:
         V = {name: self.x[sl] for name, sl in self.slices.items()}
 
         rows = _Rows()
+        for tag, on in (("s", st.start_torque), ("e", st.end_torque)):
+            if on:  # the clamp's director, turned by the variable angle about the tangent
+                P[f"nor_{tag}"] = spun_director(P[f"tan_{tag}"], P[f"nor_{tag}"], V[f"spin_{tag}"])
         dirs = edge_directions(st, V, P)
         r, ratio = edge_lengths(st, V)
         x0, xN = end_points(st, V, P, dirs, r)
@@ -492,6 +507,9 @@ def pack(nlp, s: EdgeState) -> np.ndarray:
         x[sl["x0"]] = s.x0[: st.dim]
     if "theta_end" in sl:
         x[sl["theta_end"]] = s.theta[-1]
+    for k, tag in enumerate("se"):
+        if f"spin_{tag}" in sl:
+            x[sl[f"spin_{tag}"]] = 0.0 if s.spin is None else s.spin[k]
     return np.clip(x, nlp.lbx, nlp.ubx)
 
 
@@ -517,18 +535,20 @@ def unpack(nlp, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None) -
             dirs[0] = p[ps["tan_s"]]
         if hi < N:
             dirs[-1] = p[ps["tan_e"]]
+    spin = np.array([x[sl[f"spin_{tag}"]][0] if f"spin_{tag}" in sl else 0.0 for tag in "se"])
     d2 = None
     if "director" in sl:
         d2 = np.empty((N, 3))
         d2[lo:hi] = x[sl["director"]].reshape(-1, 3)
-        if lo:
-            d2[0] = p[ps["nor_s"]]
-        if hi < N:
-            d2[-1] = p[ps["nor_e"]]
+        for k, tag, fixed in ((0, "s", lo), (N - 1, "e", hi < N)):
+            if fixed:  # an edge clamp's director, turned by its spin if it carries a torque
+                t, n, a = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]], spin[0 if tag == "s" else 1]
+                d2[k] = np.cos(a) * n + np.sin(a) * np.cross(t, n)
     r = x[sl["length"]] if "length" in sl else np.full(N, 1.0 / N)
     sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
                       x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
     if x0 is None:
         x0 = nlp.post_values(x, p, np.zeros(nlp.n_con)).x0
     x0 = np.append(x0, 0.0) if len(x0) == 2 else np.asarray(x0, dtype=float)
-    return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta)
+    return EdgeState(dirs=dirs, d2=d2, r=np.array(r, dtype=float), x0=x0, sigma=sigma, theta=theta,
+                     spin=spin)

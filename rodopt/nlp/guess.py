@@ -132,17 +132,32 @@ def _twist_directors(scene: Scene, X: np.ndarray) -> np.ndarray:
     a, b = scene.start, scene.end
     frames = geometry.bishop_frames(X, a.normal if isinstance(a, Clamp) else None)
     N = len(frames)
-    turns_a = a.turns if isinstance(a, Clamp) else 0.0
+    spin = initial_spin(scene)
+    turns_a = (a.turns + spin[0] / (2.0 * math.pi)) if isinstance(a, Clamp) else 0.0
     total = 0.0
     if isinstance(b, Clamp):
         bn = np.asarray(b.normal)
         tN, b2, b3 = frames[-1, :, 0], frames[-1, :, 1], frames[-1, :, 2]
         v = bn - np.dot(bn, tN) * tN
         alpha0 = math.atan2(float(np.dot(v, b3)), float(np.dot(v, b2)))
-        total = alpha0 + 2.0 * math.pi * (b.turns - turns_a)
+        total = alpha0 + 2.0 * math.pi * (b.turns + spin[1] / (2.0 * math.pi) - turns_a)
     s_mid = (np.arange(N) + 0.5) / N
     phi = 2.0 * math.pi * turns_a + total * s_mid
     return (np.cos(phi)[:, None] * frames[:, :, 1] + np.sin(phi)[:, None] * frames[:, :, 2])
+
+
+def initial_spin(scene) -> np.ndarray:
+    """Start rotations (2,) of torque clamps: the straight rod's ``M L / C`` (the twist a
+    dead axial torque M puts into it), so that the solve starts in the basin of the
+    continuously tracked rotation (the discrete twist of the end half cell is 2π-periodic:
+    a rotation off by whole turns has the same elastic energy but other work)."""
+    out = np.zeros(2)
+    if isinstance(scene, Ring):
+        return out
+    for k, s in enumerate((scene.start, scene.end)):
+        if isinstance(s, Clamp) and s.torque is not None:
+            out[k] = s.torque * scene.rod.length / scene.rod.twisting
+    return out
 
 
 def _sigma(scene: Scene, X: np.ndarray) -> np.ndarray:
@@ -166,7 +181,8 @@ def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = Non
         theta += 2.0 * math.pi * round((a0 - theta[0]) / (2.0 * math.pi))
     if d2 is None and directors:
         d2 = _twist_directors(scene, X)
-    return EdgeState(dirs=dirs, d2=d2, r=r, x0=X[0].copy(), sigma=_sigma(scene, X), theta=theta)
+    return EdgeState(dirs=dirs, d2=d2, r=r, x0=X[0].copy(), sigma=_sigma(scene, X), theta=theta,
+                     spin=initial_spin(scene))
 
 
 def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
@@ -216,7 +232,11 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
         raise ValueError("initial guess produced non-finite positions")
     if np.any(geometry.lengths(X) <= 0):
         raise ValueError("initial guess has coincident consecutive nodes")
-    return state_from_curve(scene, X, d2, equal, directors)
+    state = state_from_curve(scene, X, d2, equal, directors)
+    sol = initial.solution if isinstance(initial, Result) else None
+    if sol is not None and sol.nlp is not None and state.spin is not None and np.any(state.spin):
+        state.spin = sol.nlp.unpack(sol.x, sol.p).spin  # the torque clamps' tracked rotations
+    return state
 
 
 def default_states(scene: Scene, Ns: list, directors: bool) -> list:

@@ -17,6 +17,7 @@ from rodopt.scene import Clamp, Free, Ring, Scene
 from .structure import Structure, planar_axis
 
 PARAM_SIZES = {"twist_ratio": 1, "bend_ratio": 1, "moment_e": 1, "load": 3, "gauge": 3,
+               "torque_s": 1, "torque_e": 1,
                **{f"{k}_{t}": n for t in "se" for k, n in
                   (("pos", 3), ("slide", 3), ("force", 3), ("tan", 3), ("nor", 3), ("angle", 1))}}
 PARAM_ORDER = tuple(sorted(PARAM_SIZES))
@@ -94,6 +95,8 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
             p[f"tan_{tag}"], p[f"nor_{tag}"] = z3, z3
             p[f"angle_{tag}"] = np.zeros(1)
     p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
+    for tag, s in (("s", scene.start), ("e", scene.end)):
+        p[f"torque_{tag}"] = np.array([s.torque * ms if isinstance(s, Clamp) and s.torque is not None else 0.0])
     q = sum((np.asarray(load.force_per_length) for load in scene.loads), z3)
     p["load"] = np.asarray(q) * qs
     p["gauge"] = z3

@@ -176,8 +176,8 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     Ebr, _ = combine([q.bending * scale for q in posts])
     Etr, _ = combine([q.twist * scale for q in posts])
     Dr, dD = combine([q.dLdp for q in posts])
-    reactions = reactions_of(scene, p, Dr, B, L)
-    corr = reactions_of(scene, p, dD, B, L)
+    reactions = reactions_of(scene, p, Dr, B, L, shapes[0].state.spin)
+    corr = reactions_of(scene, p, dD, B, L, shapes[0].state.spin)
     rerr = {name: float(max(np.max(np.abs(c.force)), np.max(np.abs(c.moment)))) for name, c in corr.items()}
     t = np.diff(Xr, axis=0)
     t /= np.linalg.norm(t, axis=1)[:, None]

@@ -26,6 +26,9 @@ class EdgeState:
         Slide coordinates of the start and end supports.
     theta : (N,) array or None
         Continuous tangent angles (planar model).
+    spin : (2,) array or None
+        Rotation of a torque clamp's frame about its tangent at the start and end,
+        radians, counted continuously from the clamp's ``turns``.
     """
 
     dirs: np.ndarray
@@ -34,6 +37,7 @@ class EdgeState:
     x0: np.ndarray
     sigma: np.ndarray
     theta: Optional[np.ndarray] = None
+    spin: Optional[np.ndarray] = None
 
     @property
     def positions(self) -> np.ndarray:

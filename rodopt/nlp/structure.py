@@ -116,6 +116,8 @@ def classify(scene: Scene) -> str:
         planar = normals_ok and abs(_planar_clamp_angle(clamps[0]) - _planar_clamp_angle(clamps[1])) < 1e-12
         if planar and not simple and not isinstance(rod.natural_twist, (int, float)):
             planar = False
+    if any(c.torque is not None for c in clamps):
+        planar = False  # the frame's rotation is a variable: twist carried (framed)
     if planar and not simple:
         axis = planar_axis(scene)
         planar = axis is not None and _in_plane_component_zero(rod, axis[0])
@@ -129,7 +131,8 @@ def classify(scene: Scene) -> str:
             raise ValueError("Free.moment is supported only in planar scenes (all data in the "
                              "xy-plane, no imposed twist): a dead moment in 3D is not conservative")
     straight_shape = not callable(rod.natural_curvature) and not any(rod.natural_curvature)
-    if len(clamps) == 2 or not (rod.isotropic and straight_shape):
+    torque = any(c.torque is not None for c in clamps)
+    if len(clamps) == 2 or torque or not (rod.isotropic and straight_shape):
         return "framed"
     return "spatial"
 
@@ -153,6 +156,8 @@ class Structure:
     mesh_bound: float  # c in max r_i <= c L/N (free-edge modes)
     penalty: tuple  # (alpha, beta) in penalty mode, () otherwise
     natural: bool = False  # natural curvature (and twist, framed) as per-node parameters
+    start_torque: bool = False  # the start clamp's frame turns about its tangent under a dead torque
+    end_torque: bool = False
     anisotropic: bool = False  # B3 ≠ B2 in the framed model (the ratio is a parameter)
 
     @property
@@ -236,7 +241,9 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.loads),
         end_moment=isinstance(b, Free) and b.moment != 0.0,
         mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen,
-        natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic)
+        natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic,
+        start_torque=isinstance(a, Clamp) and a.torque is not None,
+        end_torque=isinstance(b, Clamp) and b.torque is not None)
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
                          f"({structure.start}/{structure.end}, clamp forms "
