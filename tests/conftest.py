@@ -1,12 +1,9 @@
-import numpy as np
 import pytest
-
-
-def fitted_order(Ns, errors) -> float:
-    """Observed convergence order: minus the log-log slope of error against N."""
-    return -float(np.polyfit(np.log(np.asarray(Ns, float)), np.log(np.asarray(errors, float)), 1)[0])
+from helpers import fitted_order
 
 
 @pytest.fixture
 def order():
+    """The observed-convergence-order estimator (tests/helpers.py: rodopt's fitted_order,
+    after asserting that every error is finite and nonzero)."""
     return fitted_order

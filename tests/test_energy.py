@@ -1,4 +1,6 @@
-"""Tests of the paper's discrete energy, framed spline and discrete Bishop frame.
+"""Tests of the paper's discrete energy and framed spline (``rodopt.discrete.energy`` and
+``rodopt.discrete.spline``); the discrete geometry they are built on (edges, tangents,
+transport, Bishop and material frames, frame twists) is tested in test_geometry.py.
 
 References are to /work/shared/paper/discrete-kirchhoff-rod.tex: subsections "Cubic
 function determined by a triple", "Assigning a framed spline to a set of points and
@@ -12,6 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from helpers import random_polygon
 
 from rodopt.discrete import geometry as geo
 from rodopt.discrete.energy import bend_node, discrete_energy, twist_node
@@ -21,26 +24,6 @@ EPS = np.finfo(float).eps
 
 
 # --------------------------------------------------------------------------- helpers
-def random_polygon(rng, N, *, spread=5.0, max_turn=2.6):
-    """N+1 nodes in 3D, edge lengths in [1, spread] (ratio up to ``spread``), each
-    turning angle below ``max_turn`` (so no near-180° turns, which make the Bishop
-    transport ill-conditioned but are irrelevant to the energy identity)."""
-    r = np.exp(rng.uniform(0.0, np.log(spread), N))
-    d = np.empty((N, 3))
-    d[0] = rng.normal(size=3)
-    d[0] /= np.linalg.norm(d[0])
-    for i in range(1, N):
-        while True:
-            v = d[i - 1] + rng.normal(scale=1.2, size=3)
-            v /= np.linalg.norm(v)
-            if np.arccos(np.clip(v @ d[i - 1], -1, 1)) < max_turn:
-                break
-        d[i] = v
-    X = np.vstack([rng.normal(size=3), np.zeros((N, 3))])
-    X[1:] = X[0] + np.cumsum(r[:, None] * d, axis=0)
-    return X
-
-
 def random_length(rng, X):
     """A rod length L with λ = ℓ/L in [1/2, 1/1.1] ∪ [1.1, 2] (never close to 1)."""
     lam = rng.uniform(1.1, 2.0) ** rng.choice([-1.0, 1.0])
@@ -328,151 +311,27 @@ def test_equal_edges_give_quadratic_pieces():
                                    atol=1e-12)
 
 
-# ------------------------------------------------------------- 5. Bishop frames
-def rot_about(t, b2, b3, phi):
-    return np.cos(phi)[..., None] * b2 + np.sin(phi)[..., None] * b3
-
-
-@pytest.mark.parametrize("seed,N", [(0, 25), (1, 25), (2, 25), (3, 2000)])
-def test_bishop_frames(seed, N):
-    rng = np.random.default_rng(300 + seed)
-    X = random_polygon(rng, N, max_turn=2.0)
-    F = geo.bishop_frames(X)
-    t = geo.tangents(X)
-    assert F.shape == (N, 3, 3)
-    # Orthonormal, right-handed, first column the tangent (re-normalised each step).
-    np.testing.assert_allclose(np.einsum("nji,njk->nik", F, F),
-                               np.broadcast_to(np.eye(3), (N, 3, 3)), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(np.linalg.det(F), 1.0, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(F[:, :, 0], t, rtol=0, atol=1e-15)
-    # Frame i is a product of i − 1 rotations: round-off grows at worst ~N·eps
-    # (observed 1.4e-14 at N = 2000), hence this tolerance.
-    tol = 1e-14 + 1e-16 * N
-    # Defining property: b2_{i+1} is the parallel transport of b2_i.
-    np.testing.assert_allclose(F[1:, :, 1], geo.transport(F[:-1, :, 1], t[:-1], t[1:]),
-                               rtol=0, atol=tol)
-    # ... hence zero twist between consecutive Bishop frames.
-    np.testing.assert_allclose(geo.frame_twists(F), 0.0, rtol=0, atol=tol)
-    # The (vectorised) frames equal a plain sequential transport b ← P_i b from edge 1.
-    b = F[0, :, 1].copy()
-    seq = [b]
-    for i in range(1, N):
-        b = geo.transport(b, t[i - 1], t[i])
-        b = b - (b @ t[i]) * t[i]
-        b = b / np.linalg.norm(b)
-        seq.append(b)
-    np.testing.assert_allclose(F[:, :, 1], np.array(seq), rtol=0, atol=tol)
-    # d2_first is honoured (projected on t_1⊥ and normalised).
-    ref = rng.normal(size=3)
-    G = geo.bishop_frames(X, ref)
-    p = ref - (ref @ t[0]) * t[0]
-    np.testing.assert_allclose(G[0, :, 1], p / np.linalg.norm(p), rtol=0, atol=1e-15)
-    np.testing.assert_allclose(geo.frame_twists(G), 0.0, rtol=0, atol=tol)
-
-
-def test_transport():
-    rng = np.random.default_rng(42)
-    n = 200
-    ta = rng.normal(size=(n, 3))
-    ta /= np.linalg.norm(ta, axis=1)[:, None]
-    tb = ta + rng.normal(scale=0.8, size=(n, 3))  # angles up to ~150°
-    tb /= np.linalg.norm(tb, axis=1)[:, None]
-    assert np.min(np.sum(ta * tb, axis=1)) > -0.95
-    v, w = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
-    P = lambda x: geo.transport(x, ta, tb)  # noqa: E731
-    # Rodrigues rotation with (1 + c)^{-1}, c ≥ −0.95: error ≲ 20 eps.
-    tol = 1e-13
-    np.testing.assert_allclose(P(ta), tb, rtol=0, atol=tol)
-    np.testing.assert_allclose(np.linalg.norm(P(v), axis=1), np.linalg.norm(v, axis=1),
-                               rtol=tol)
-    np.testing.assert_allclose(np.sum(P(v) * P(w), axis=1), np.sum(v * w, axis=1),
-                               rtol=0, atol=tol * 10)
-    np.testing.assert_allclose(P(np.cross(v, w)), np.cross(P(v), P(w)), rtol=0,
-                               atol=tol * 10)  # proper rotation (det +1)
-    k = np.cross(ta, tb)
-    np.testing.assert_allclose(P(k), k, rtol=0, atol=tol)  # axis fixed: minimal rotation
-    # Identity for ta = tb.
-    np.testing.assert_allclose(geo.transport(v, ta, ta), v, rtol=0, atol=1e-15)
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-def test_frame_twist_recovers_rotation_angle(seed):
-    rng = np.random.default_rng(400 + seed)
-    N = 30
-    X = random_polygon(rng, N, max_turn=2.0)
-    B = geo.bishop_frames(X)
-    t, b2, b3 = B[:, :, 0], B[:, :, 1], B[:, :, 2]
-    phis = np.linspace(-np.pi + 1e-3, np.pi - 1e-3, 41)
-    for phi in phis:
-        ph = np.full(N, phi)
-        d = rot_about(t, b2, b3, ph)
-        # same edge: Bishop frame vs itself rotated by φ (atan2 of O(1) args: ~eps)
-        np.testing.assert_allclose(geo.frame_twist(t, b2, t, d), ph, rtol=0, atol=1e-14)
-        # consecutive edges: Bishop b2_i vs Bishop b2_{i+1} rotated by φ
-        np.testing.assert_allclose(geo.frame_twist(t[:-1], b2[:-1], t[1:], d[1:]), ph[1:],
-                                   rtol=0, atol=1e-13)
-    # Sign convention: positive φ is a right-handed rotation about t (b2 → b3).
-    assert geo.frame_twist(t[0], b2[0], t[0], b3[0]) == pytest.approx(np.pi / 2, abs=1e-15)
-
-
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_material_frames_twists_equal_angle_differences(seed):
-    rng = np.random.default_rng(500 + seed)
-    N = 40
-    X = random_polygon(rng, N, max_turn=2.0)
-    angles = np.cumsum(rng.uniform(-3.0, 3.0, N))  # |Δφ| < π, total winding ≫ 2π
-    for ref in (None, rng.normal(size=3)):
-        M = geo.material_frames(X, angles, ref)
-        np.testing.assert_allclose(np.einsum("nji,njk->nik", M, M),
-                                   np.broadcast_to(np.eye(3), (N, 3, 3)), atol=1e-14)
-        np.testing.assert_allclose(np.linalg.det(M), 1.0, atol=1e-14)
-        # atan2 of quantities built from O(1) unit vectors; angles up to ~60 rad enter
-        # through cos/sin (abs error ~|φ|·eps ≈ 1e-14).
-        np.testing.assert_allclose(geo.frame_twists(M), np.diff(angles), rtol=0, atol=1e-12)
-    # Large jumps are returned modulo 2π in (−π, π].
-    big = np.cumsum(rng.uniform(-9.0, 9.0, N))
-    tw = geo.frame_twists(geo.material_frames(X, big))
-    assert np.all(tw > -np.pi) and np.all(tw <= np.pi)
-    wrapped = np.angle(np.exp(1j * (tw - np.diff(big))))
-    np.testing.assert_allclose(wrapped, 0.0, atol=1e-12)
-
-
-# -------------------------------------------------------------- 6. CasADi symbols
-def test_frame_twist_casadi():
+# -------------------------------------------------------------- 5. CasADi symbols
+def test_node_terms_on_casadi_symbols():
+    """The per-node bending and twist terms evaluate symbolically to the numpy values."""
     rng = np.random.default_rng(600)
-    ta_s, da_s, tb_s, db_s = (ca.SX.sym(n, 3) for n in ("ta", "da", "tb", "db"))
-    tw = geo.frame_twist(ta_s, da_s, tb_s, db_s)
-    assert isinstance(tw, ca.SX) and tw.shape == (1, 1)
-    f = ca.Function("twist", [ta_s, da_s, tb_s, db_s], [tw])
-    g = ca.Function("transport", [da_s, ta_s, tb_s], [geo.transport(da_s, ta_s, tb_s)])
     c_s, ra, rb = ca.SX.sym("c"), ca.SX.sym("ra"), ca.SX.sym("rb")
     h = ca.Function("bend", [c_s, ra, rb], [bend_node(c_s, ra, rb), bend_node(c_s, ra, rb, "tan"),
                                             twist_node(c_s, ra, rb)])
     X = random_polygon(rng, 12, max_turn=2.0)
-    M = geo.material_frames(X, rng.uniform(-3.0, 3.0, 12))
-    t, d = M[:, :, 0], M[:, :, 1]
-    ref = geo.frame_twists(M)
-    refP = geo.transport(d[:-1], t[:-1], t[1:])
+    t = geo.tangents(X)
     r = geo.lengths(X)
     cs = np.sum(t[:-1] * t[1:], axis=1)
     for i in range(11):
-        val = float(f(t[i], d[i], t[i + 1], d[i + 1]))
-        # Same formula in a different evaluation order: a few ulp.
-        assert val == pytest.approx(ref[i], abs=1e-14)
-        np.testing.assert_allclose(np.asarray(g(d[i], t[i], t[i + 1])).ravel(), refP[i],
-                                   rtol=0, atol=1e-15)
         b, bt, tr = (float(v) for v in h(cs[i], r[i], r[i + 1]))
+        # Same formula in a different evaluation order: a few ulp.
         np.testing.assert_allclose(
             [b, bt, tr],
             [bend_node(cs[i], r[i], r[i + 1]), bend_node(cs[i], r[i], r[i + 1], "tan"),
              twist_node(cs[i], r[i], r[i + 1])], rtol=1e-14)
-    # Symbolic derivative is finite at the straight rod (division-free formulation).
-    J = ca.Function("J", [ta_s, da_s, tb_s, db_s], [ca.jacobian(tw, ca.vertcat(tb_s, db_s))])
-    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
-    assert np.all(np.isfinite(np.asarray(J(e1, e2, e1, e2))))
 
 
-# ------------------------------------------------------------ 7. input validation
+# ------------------------------------------------------------ 6. input validation
 def test_discrete_energy_validation():
     rng = np.random.default_rng(700)
     X = random_polygon(rng, 5)

@@ -1,27 +1,35 @@
 """Hard cases: near-180° turns, bifurcations, high twist, extreme stiffness ratios,
-extreme resolutions and unit scales, poor starts, and contradictory input (issue 5).
+extreme resolutions and unit scales, poor starts, and loads along a sliding support (issue 5).
+
+Grouping: every test here runs IPOPT on a difficult scene, grouped by the kind of
+difficulty.  Input that is rejected with a ValueError before IPOPT runs is tested in
+test_errors.py, and the status mapping in test_statuses.py.
 
 Every solve must either converge to a feasible, finite point or say clearly that it did
 not; where a reference exists the error is asserted against it with a tolerance tied to
-the order of the method (node clamp: O(h²)).  Gaps found here that need a change in
-``rodopt/`` were ``xfail(strict=True)`` until fixed; they now guard the fixes.
+the order of the method (node clamp: O(h²)).  Gaps found here that needed a change in
+``rodopt/`` were ``xfail(strict=True)`` until fixed; they now guard the fixes.  Bounds on
+IPOPT iteration counts are 2× today's count (stated at each), so that a new IPOPT release
+does not fail them without a bug.
 """
 import functools
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import TIP_ALPHA2, second_order_cap
 
 import rodopt as R
 from rodopt import references as ref
 from rodopt.nlp.assemble import FEASIBILITY_TOL
 
 ROD = R.Rod(length=1.0, bending=1.0, twisting=1.0)
-# α = PL²/B = 2 cantilever tip from the elliptic-integral solution (test_solve_core.py)
-TIP_ALPHA2 = np.array([0.839358279175, -0.493457480397, 0.0])
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+#: rodopt's failure statuses (all but converged)
+FAILURES = set(R.STATUSES) - {"converged"}
 
 
 def assert_feasible(res, L=1.0):
@@ -34,14 +42,6 @@ def assert_feasible(res, L=1.0):
     assert np.allclose(edges, L / res.N, rtol=0, atol=FEASIBILITY_TOL * L)
     F = res.frames
     assert np.allclose(np.einsum("nij,nik->njk", F, F), np.eye(3), rtol=0, atol=2 * FEASIBILITY_TOL)
-
-
-def solve_or_reject(scene, **options):
-    """``R.solve``, or None if it rejects the input with a ValueError before IPOPT."""
-    try:
-        return R.solve(scene, **options)
-    except ValueError:
-        return None
 
 
 @functools.lru_cache(maxsize=None)
@@ -113,24 +113,31 @@ def test_end_moment_ring_small_N(N):
     assert np.linalg.norm(res.tip) < 10.0 / N**2
 
 
+def _cubic_root(c):
+    """The real root u of u + u³ = c (monotone, so unique)."""
+    return float(np.real(next(r for r in np.roots([1.0, 0.0, 1.0, -c]) if abs(r.imag) < 1e-12)))
+
+
 @pytest.mark.parametrize("N", [4, 5, 6])
-def test_end_moment_beyond_discrete_resistance_fails_clearly(N):
-    """With sin² bending a node resists at most B/h: for M h/B > 1 (N < 2π) the discrete
-    energy has no critical point (θ_end → ∞).  It must not claim success or return NaN
-    (today: max_iter; with the proposed check: a ValueError); tan² (unbounded) still has
-    an equilibrium."""
-    sc = R.Scene(ROD, R.Clamp(), R.Free(moment=2 * math.pi))
-    res = solve_or_reject(sc, N=N)
-    if res is not None:
-        assert not res.success and res.status in R.STATUSES
-        assert np.all(np.isfinite(res.positions))
+def test_end_moment_beyond_discrete_resistance(N):
+    """M = 2πB/L at N < 2π.  With sin² bending a node resists at most B/h (the node energy
+    (B/h)(1 − cos ψ) has slope (B/h) sin ψ ≤ B/h), so for M h/B > 1 the discrete energy
+    has no critical point (θ_end → ∞): ``solve`` says so with a ValueError before IPOPT.
+    With tan² bending (unbounded) the equilibrium exists and is known in closed form:
+    the node energy (2B/h) tan²(ψ/2) has slope (2B/h)(u + u³), u = tan(ψ/2), so every
+    interior turn solves u + u³ = Mh/2B and the clamp's half cell (4B/h) tan²(θ₁/2)
+    solves u + u³ = Mh/4B; each angle variable is convex, so it is stable."""
+    M, h = 2 * math.pi, 1.0 / N
+    sc = R.Scene(ROD, R.Clamp(), R.Free(moment=M))
+    with pytest.raises(ValueError, match=rf"no discrete equilibrium: the end moment \|M\|h/B = "
+                                         rf"{M * h:.3g} exceeds 1, the most a sin² node resists at N = {N}"):
+        R.solve(sc, N=N)
     tan = R.solve(sc, N=N, variant="tan")
     assert_feasible(tan)
-
-
-def test_end_moment_beyond_discrete_resistance_is_value_error():
-    with pytest.raises(ValueError, match=r"no discrete equilibrium"):
-        R.solve(R.Scene(ROD, R.Clamp(), R.Free(moment=2 * math.pi)), N=5)
+    th = 2 * math.atan(_cubic_root(M * h / 4)) + np.arange(N) * 2 * math.atan(_cubic_root(M * h / 2))
+    X = np.vstack([[0, 0], np.cumsum(h * np.column_stack([np.cos(th), np.sin(th)]), axis=0)])
+    assert np.allclose(tan.positions[:, :2], X, rtol=0, atol=1e-9)  # IPOPT tol 1e-10 (measured 1e-12)
+    assert tan.stability.verdict == "stable"
 
 
 def test_clamped_loop_with_crossed_ends(tmp_path):
@@ -251,15 +258,6 @@ def test_greenhill_extreme_stiffness_ratio(C, turns):
     assert res.stability.verdict == "stable"
 
 
-@pytest.mark.parametrize("scene,N", [
-    (R.Scene(R.Rod(1, 1, 1e-3), R.Clamp(), R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), turns=100)), 50),
-    (R.Ring(R.Rod(1, 1, 1e-3), turns=10), 12),
-])
-def test_unresolvable_twist_is_value_error(scene, N):
-    with pytest.raises(ValueError, match=r"twist"):
-        R.solve(scene, N=N)
-
-
 @pytest.mark.parametrize("C,w", [(1e-3, 3.0), (1e3, 3e-3)])
 def test_helix_extreme_stiffness_ratio(C, w, order):
     """A third of a helix turn (radius 0.5, pitch 1) between its own clamp frames, with
@@ -285,8 +283,8 @@ def test_helix_extreme_stiffness_ratio(C, w, order):
 def test_hundred_thousand_edges():
     t0 = time.perf_counter()
     res = R.solve(R.Scene(ROD, R.Clamp(), R.Free(force=(0, -2, 0))), N=100_000)
-    assert time.perf_counter() - t0 < 20.0  # measured 1.4 s (4 iterations)
-    assert res.success and res.stats.iterations < 20
+    assert time.perf_counter() - t0 < 20.0  # measured 1.4 s
+    assert res.success and res.stats.iterations <= 8  # 2× today's 4
     # discretisation 0.3/N² = 3e-11; IPOPT tol 1e-10 and the sum of 1e5 edges (~1e-11)
     assert np.linalg.norm(res.tip - TIP_ALPHA2) < 1e-9
 
@@ -362,11 +360,24 @@ CANT3 = R.Scene(ROD, R.Clamp(), R.Free(force=(0.3, -2.0, 1.0)))
 FRAMED = R.Scene(ROD, R.Clamp(), R.Clamp(position=(0.5, 0.3, 0.2), tangent=(0, 1, 0), turns=0.3))
 
 
+def assert_balanced(res, tol=1e-8):
+    """Global equilibrium of a load-free clamped–clamped rod: the two support reactions
+    sum to zero force and zero moment about the origin (multipliers at tol 1e-10)."""
+    a, b = res.reactions["start"], res.reactions["end"]
+    X = res.positions
+    assert np.allclose(a.force + b.force, 0.0, rtol=0, atol=tol)
+    moment = a.moment + b.moment + np.cross(X[0], a.force) + np.cross(X[-1], b.force)
+    assert np.allclose(moment, 0.0, rtol=0, atol=tol)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_initial_guess(seed):
-    """(N+1, 3) random nodes (resampled to equal arc length): the cantilever has one
-    minimum and must find it; the framed clamped rod has several (measured energies
-    9.92, 11.6, 35.3 B/L) — any converged answer must be a feasible equilibrium."""
+    """(N+1, 3) random nodes (resampled to equal arc length).  The cantilever has one
+    minimum and must find it.  The framed clamped rod has several (measured energies
+    9.90, 11.6, 35.3, 47.5 B/L); every one of 8 seeds converges within 72 iterations, so
+    with max_iter = 1000 (14×) convergence is required, to whichever equilibrium: it must
+    be feasible, in global equilibrium, and its verdict honest — 'stable' only if the
+    solver, restarted from a random perturbation of it, comes back to it."""
     rng = np.random.default_rng(seed)
     N = 40
     default = R.solve(CANT3, N=N)
@@ -374,11 +385,20 @@ def test_random_initial_guess(seed):
     assert_feasible(res)
     assert np.allclose(res.positions, default.positions, rtol=0, atol=1e-8)  # tol 1e-10 on KKT
     res = R.solve(FRAMED, N=N, initial=rng.standard_normal((N + 1, 3)), max_iter=1000)
-    if res.success:
-        assert_feasible(res)
-        assert res.stability.negative >= 0
-    else:
-        assert res.status in R.STATUSES and res.stability.verdict.startswith("unknown")
+    assert_feasible(res)
+    assert_balanced(res)
+    st = res.stability
+    assert st.verdict in ("stable", "unstable", "degenerate")
+    assert (st.verdict == "stable") == (st.negative == 0 and st.smallest > 0)
+    if st.verdict == "stable":
+        # a Result without its NLP point seeds nodes and directors (not a warm start);
+        # a kick of 1e-3 L is far inside the basin (the minima differ by O(L) in shape)
+        kicked = replace(res, positions=res.positions + 1e-3 * rng.standard_normal(res.positions.shape),
+                         solution=None)
+        back = R.solve(FRAMED, N=N, initial=kicked)
+        assert back.stats.iterations > 0  # it did move back
+        assert back.success and back.energy == pytest.approx(res.energy, rel=1e-8)
+        assert np.allclose(back.positions, res.positions, rtol=0, atol=1e-6)
 
 
 def hanging(alpha, L=1.0):
@@ -399,188 +419,129 @@ def cantilever_down(alpha):
     return R.Scene(ROD, R.Clamp(), R.Free(force=(0, -alpha, 0)))
 
 
-@pytest.mark.parametrize("alpha,N,cap", [
-    (1e3, 100, 1.5e-3),  # measured 7.5e-4 (boundary layer 1/√α ≈ 3 cells: large O(h²) constant)
-    (1e5, 1000, 2e-4),   # measured 7.5e-5 (the same h√α, the layer 10× thinner)
-    (1e5, 100, 4e-3),    # measured 3.0e-3: the layer (0.3 cells) is not resolved at N = 100
-])
-def test_large_tip_load_from_the_straight_start(alpha, N, cap):
-    """α = PL²/B ≫ 1 across a straight cantilever: Newton's first steps wind the rod
-    around the clamp.  From the default straight start: α = 1e3, N = 100 does not converge
-    in 500 iterations (with 3000 it lands after 940 on a stable loop, E = −713.7 instead of
-    −962.95 B/L); α = 1e5 'converges' at N = 1000 to a looped minimum (end angle 3π/2)
-    and fails at N = 100.  Whatever it returns must be an equilibrium or a failure, never
-    below the minimum; the hanging guess and continuation in the load reach the elastica."""
+# regression guards (not a reference), measured shape errors against the elastica: 7.5e-4
+# at α = 1e3, N = 100 (boundary layer 1/√α ≈ 3 cells: a large O(h²) constant); 7.5e-5 at
+# α = 1e5, N = 1000 (the same h√α, the layer 10× thinner); 3.0e-3 at α = 1e5, N = 100
+# (the layer, 0.3 cells, is not resolved).  Caps 2×, 2.7× and 1.3× those.
+LARGE_TIP_LOADS = [(1e3, 100, 1.5e-3), (1e5, 1000, 2e-4), (1e5, 100, 4e-3)]
+
+
+@pytest.mark.parametrize("alpha,N,cap", LARGE_TIP_LOADS)
+def test_large_tip_load_default_guess_reaches_the_elastica(alpha, N, cap):
+    """α = PL²/B ≫ 1: rodopt's default guess hangs the rod along the load beyond the
+    clamp's boundary layer, and reaches the elastica in a few iterations; so do the
+    hand-made hanging guess and continuation in the load from α = 1."""
     exact = ref.cantilever_tip_load(alpha, -math.pi / 2)
     res = R.solve(cantilever_down(alpha), N=N)
-    if res.success:  # possibly another equilibrium, never well below the minimum
-        assert_feasible(res)
-        # the discrete minimum lies below the continuum one by its O(h²) error: measured
-        # 4.3e-4 relative (α = 1e3, N = 100) and 1.9e-3 (α = 1e5, unresolved at N = 100)
-        assert res.energy > exact.energy - 5e-3 * abs(exact.energy)
-    else:
-        assert res.status in ("max_iter", "failed") and np.all(np.isfinite(res.positions))
+    assert_feasible(res)
+    assert res.stats.iterations <= 6  # 2× today's 3
+    assert res.stability.verdict == "stable"
+    assert R.compare(res, exact).shape_error < cap
     guessed = R.solve(cantilever_down(alpha), N=N, initial=hanging(alpha))
     assert_feasible(guessed)
-    assert guessed.stats.iterations <= 10  # measured 3
-    assert R.compare(guessed, exact).shape_error < cap
+    assert guessed.stats.iterations <= 6  # 2× today's 3
+    assert np.allclose(guessed.positions, res.positions, rtol=0, atol=1e-8)  # one minimum, tol 1e-10
     if N == 100 and alpha == 1e3:
         branch = R.continuation(cantilever_down, np.geomspace(1.0, alpha, 13), N=N, stability=False)
         assert branch.complete
-        assert sum(r.stats.iterations for r in branch.results) < 100  # measured 14 + 12 × 3
-        assert np.allclose(branch.results[-1].positions, guessed.positions, rtol=0, atol=1e-8)
-        assert guessed.energy == pytest.approx(exact.energy, rel=1e-3)  # measured 4.3e-4
+        assert sum(r.stats.iterations for r in branch.results) <= 100  # 2× today's 14 + 12 × 3
+        assert np.allclose(branch.results[-1].positions, res.positions, rtol=0, atol=1e-8)
+        # the discrete minimum lies below the continuum one by its O(h²) error (measured
+        # 4.3e-4 relative, the same boundary-layer constant as the shape)
+        assert exact.energy * (1 + 1e-3) < res.energy < exact.energy
 
 
-@pytest.mark.parametrize("alpha,N,cap", [(1e3, 100, 1.5e-3), (1e5, 1000, 2e-4), (1e5, 100, 4e-3)])
-def test_large_tip_load_default_guess_reaches_the_elastica(alpha, N, cap):
-    res = R.solve(cantilever_down(alpha), N=N)
-    assert res.success and res.stats.iterations <= 10
-    assert R.compare(res, ref.cantilever_tip_load(alpha, -math.pi / 2)).shape_error < cap
+@pytest.mark.parametrize("alpha,N", [(a, N) for a, N, _ in LARGE_TIP_LOADS])
+def test_large_tip_load_from_the_straight_start(alpha, N):
+    """The straight rod as the initial guess under α ≫ 1: Newton's first steps wind the
+    rod around the clamp.  Today α = 1e3, N = 100 stops at max_iter; α = 1e5, N = 1000
+    converges to a looped local minimum (end angle 3π/2, E = −97137 B/L against −99634
+    at the minimum); α = 1e5, N = 100 reports 'failed' (IPOPT: Search_Direction_Becomes_Too_Small) on the
+    hanging minimum itself.  Both outcomes are legitimate for a start this poor, so the
+    test asserts that whichever occurs is reported honestly: the hanging minimum from
+    the default guess is the global minimum of the discrete energy, so no feasible point
+    lies below it — a success must be a feasible equilibrium at or above it, with a
+    computed verdict, and a point below it must be infeasible and not a success."""
+    sc = cantilever_down(alpha)
+    minimum = R.solve(sc, N=N)
+    assert_feasible(minimum)
+    s = np.linspace(0.0, 1.0, N + 1)
+    res = R.solve(sc, N=N, initial=np.column_stack([s, 0 * s, 0 * s]))
+    assert res.status in R.STATUSES and res.message
+    tol = 1e-9 * abs(minimum.energy)  # IPOPT tol 1e-10 on the scaled problem
+    if res.success:
+        assert_feasible(res)
+        assert res.energy >= minimum.energy - tol
+        assert res.stability.verdict in ("stable", "unstable", "degenerate")
+        if res.stability.verdict == "stable":  # it hangs along the load past the layer:
+            # the end tangent angle is −π/2 mod 2π (within exp(−√α·L/2), i.e. round-off)
+            winding = (res.tangent_angles[-1] + math.pi / 2) / (2 * math.pi)
+            assert abs(winding - round(winding)) < 1e-3
+    else:
+        assert res.status in FAILURES
+        assert res.stability.verdict == "unknown" and res.stability.reason == res.status
+        assert np.all(np.isfinite(res.positions))
+        if res.energy < minimum.energy - tol:  # below the global minimum: cannot be feasible
+            assert res.stats.max_violation > FEASIBILITY_TOL
 
 
 def test_guess_from_another_problem():
     """A Result of another scene (other supports, other N) as the initial guess.  The
     cantilever has one minimum and must find it again; the framed clamped rod has
     several (from the cantilever shape it lands on E = 11.56 instead of the default's
-    9.876 B/L at N = 30), so only feasibility and a computed verdict are asserted."""
+    9.876 B/L at N = 30), so feasibility, global equilibrium of the reactions and a
+    computed verdict are asserted."""
     cant = R.solve(R.Scene(ROD, R.Clamp(), R.Free(force=(0, -2, 0))), N=50)
     framed = R.solve(FRAMED, N=30)
     res = R.solve(FRAMED, N=30, initial=cant)  # resampled from 51 to 31 nodes
     assert_feasible(res)
-    assert res.stability.negative >= 0
+    assert_balanced(res)
+    assert res.stability.verdict in ("stable", "unstable", "degenerate")
     res = R.solve(R.Scene(ROD, R.Clamp(), R.Free(force=(0, -2, 0))), N=50, initial=framed)
     assert_feasible(res)
     assert np.allclose(res.positions, cant.positions, rtol=0, atol=1e-8)
 
 
-# --- infeasible or contradictory input: ValueError before IPOPT ----------------------
+# --- loads along a sliding support ---------------------------------------------------
+# A single sliding support whose net load has a component along the slide has no
+# equilibrium and is rejected when the Scene is built (test_errors.py).  These scenes pass
+# that check — the net load along the slide is zero — and reach the solver: equilibria
+# exist, but only up to the translation along the slide, which the verdict must report.
 
-NAN, INF = math.nan, math.inf
-
-
-@pytest.mark.parametrize("bad", [NAN, INF, -INF])
-@pytest.mark.parametrize("make,match", [
-    (lambda v: R.Rod(length=v), r"Rod\.length must be finite"),
-    (lambda v: R.Rod(bending=v), r"Rod\.bending must be finite"),
-    (lambda v: R.Rod(twisting=v), r"Rod\.twisting must be finite"),
-    (lambda v: R.Rod.circular(v, 1e-3, 2e11), r"Rod\.length must be finite"),
-    (lambda v: R.Rod.circular(1.0, v, 2e11), r"radius must be finite"),
-    (lambda v: R.Rod.circular(1.0, 1e-3, v), r"youngs_modulus must be finite"),
-    (lambda v: R.Rod.circular(1.0, 1e-3, 2e11, v), r"poisson_ratio must be finite"),
-    (lambda v: R.Clamp(position=(0, v, 0)), r"Clamp\.position must be finite"),
-    (lambda v: R.Clamp(tangent=(1, v, 0)), r"Clamp\.tangent must be finite"),
-    (lambda v: R.Clamp(normal=(0, v, 1)), r"Clamp\.normal must be finite"),
-    (lambda v: R.Clamp(turns=v), r"Clamp\.turns must be finite"),
-    (lambda v: R.Clamp(slide=(v, 0, 0)), r"Clamp\.slide must be finite"),
-    (lambda v: R.Clamp(force=(0, 0, v)), r"Clamp\.force must be finite"),
-    (lambda v: R.Pin(position=(v, 0, 0)), r"Pin\.position must be finite"),
-    (lambda v: R.Pin(slide=(0, v, 0)), r"Pin\.slide must be finite"),
-    (lambda v: R.Pin(force=(v, 0, 0)), r"Pin\.force must be finite"),
-    (lambda v: R.Free(force=(0, v, 0)), r"Free\.force must be finite"),
-    (lambda v: R.Free(moment=v), r"Free\.moment must be finite"),
-    (lambda v: R.UniformLoad((0, v, 0)), r"UniformLoad\.force_per_length must be finite"),
-    (lambda v: R.Ring(ROD, turns=v), r"Ring\.turns must be finite"),
-    (lambda v: R.Ring(ROD, position=(v, 0, 0)), r"Ring\.position must be finite"),
-    (lambda v: R.Ring(ROD, tangent=(1, v, 0)), r"Ring\.tangent must be finite"),
-    (lambda v: R.Ring(ROD, normal=(0, v, 1)), r"Ring\.normal must be finite"),
-    (lambda v: R.solve(CANT3, N=10, tol=v), r"tol must be finite"),
-    (lambda v: R.solve(CANT3, N=10, length_mode="total", mesh_bound=v), r"mesh_bound must be finite"),
-    (lambda v: R.solve(CANT3, N=10, length_mode="penalty", penalty=(v, 0.5)), r"penalty\[0\] \(alpha\) must be finite"),
-    (lambda v: R.solve(CANT3, N=10, length_mode="penalty", penalty=(1.0, v)), r"penalty\[1\] \(beta\) must be finite"),
-    (lambda v: R.solve(CANT3, N=v), r"N must be an integer"),
-    (lambda v: R.solve(CANT3, N=2, initial=np.array([[0, 0, 0], [0.5, v, 0], [1, 0, 0]])),
-     r"initial must be .* finite"),
-    (lambda v: R.solve(CANT3, N=4, initial=lambda s: np.column_stack([s, np.full_like(s, v), s])),
-     r"initial guess produced non-finite"),
-])
-def test_non_finite_input_is_value_error(make, match, bad):
-    with pytest.raises(ValueError, match=match):
-        make(bad)
+def test_sliding_clamp_with_load_across_the_slide(order):
+    """Clamp sliding along x, tip load (0, −2, 0): the α = 2 cantilever up to a
+    translation along the slide.  Shape relative to the clamp: second order against the
+    elliptic-integral tip; the translation is a zero mode, so the verdict is
+    'degenerate', with no negative eigenvalue."""
+    sc = R.Scene(ROD, R.Clamp(slide=(1, 0, 0)), R.Free(force=(0, -2, 0)))
+    Ns, errs = [25, 50, 100], []
+    for N in Ns:
+        res = R.solve(sc, N=N)
+        assert_feasible(res)
+        assert abs(res.positions[0, 1]) < FEASIBILITY_TOL and abs(res.positions[0, 2]) < FEASIBILITY_TOL
+        errs.append(np.linalg.norm(res.tip - res.positions[0] - TIP_ALPHA2))
+        st = res.stability
+        assert st.verdict == "degenerate" and st.negative == 0
+        # the clamp resists the load across the slide and nothing along it
+        assert np.allclose(res.reactions["start"].force, [0, 2, 0], rtol=0, atol=1e-8)
+    assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
+    assert errs[-1] <= second_order_cap(Ns, errs, slack=0.15)  # C from N = 25
 
 
-@pytest.mark.parametrize("kwargs", [dict(max_iter=NAN), dict(max_iter=INF), dict(max_iter=1.5),
-                                    dict(ipopt={"tol": NAN}), dict(ipopt={"max_wall_time": INF * 0})])
-def test_non_finite_solve_option_is_value_error(kwargs):
-    with pytest.raises(ValueError, match=r"max_iter must be|ipopt"):
-        R.solve(CANT3, N=10, **kwargs)
-
-
-@pytest.mark.parametrize("opts", [{"no_such_option": 1}, {"mu_strategy": "bogus"}])
-def test_bad_ipopt_option_is_value_error(opts):
-    with pytest.raises(ValueError, match=r"ipopt"):
-        R.solve(CANT3, N=10, ipopt=opts)
-
-
-def test_short_penalty_tuple_is_value_error():
-    with pytest.raises(ValueError, match=r"penalty"):
-        R.solve(CANT3, N=10, length_mode="penalty", penalty=(1.0,))
-
-
-@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
-def test_huge_direction_is_normalised_not_zeroed():
-    c = R.Clamp(tangent=(1e200, 1e200, 0))
-    assert np.allclose(c.tangent, (2**-0.5, 2**-0.5, 0), rtol=1e-15)
-
-
-@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
-@pytest.mark.parametrize("make", [
-    lambda: R.solve(R.Scene(R.Rod(1.0, 1e-320, 1.0), R.Clamp(), R.Free(force=(0, -1, 0))), N=10),
-    lambda: R.Rod.circular(1.0, 1e100, 1e300),
-])
-def test_overflowing_scale_is_value_error(make):
-    with pytest.raises(ValueError, match=r"finite|overflow"):
-        make()
-
-
-def test_unresisted_load_along_slide_is_value_error():
-    with pytest.raises(ValueError, match=r"no equilibrium"):
-        R.Scene(ROD, R.Pin(slide=(1, 0, 0), force=(1, 0, 0)), R.Free())
-
-
-def test_unresisted_load_along_slide_never_succeeds():
-    for start in (R.Pin(slide=(1, 0, 0), force=(1, 0, 0)), R.Clamp(slide=(1, 0, 0), force=(1, 0, 0))):
-        try:
-            scene = R.Scene(ROD, start, R.Free())
-        except ValueError:  # the proposed check
-            continue
-        res = R.solve(scene, N=10)
-        assert not res.success and res.status in ("max_iter", "diverged")
-
-
-@pytest.mark.parametrize("make,match", [
-    (lambda: R.Scene(ROD, R.Clamp(), R.Clamp(position=(0.6, 0.9, 0))),
-     r"infeasible scene: the supports are 1\.08167 apart"),
-    (lambda: R.Scene(ROD, R.Clamp(), R.Pin(position=(0, 0, 1.0 + 1e-9))), r"infeasible scene"),
-    (lambda: R.Scene(R.Rod(length=2e-3), R.Pin(), R.Pin(position=(0, 3e-3, 0))), r"infeasible scene"),
-    (lambda: R.Clamp(tangent=(0, 1, 0), normal=(0, -2, 0)), r"Clamp\.normal must be perpendicular"),
-    (lambda: R.Clamp(tangent=(0, 0, 1), normal=(0, 0, 1)), r"Clamp\.normal must be perpendicular"),
-    (lambda: R.Clamp(tangent=(0, 0, 0)), r"Clamp\.tangent must be a nonzero direction"),
-    (lambda: R.solve(CANT3, N=0), r"N must be >= 2"),
-    (lambda: R.solve(R.Ring(ROD), N=0), r"N must be >= 3 for a Ring"),
-])
-def test_contradictory_scene_is_value_error(make, match):
-    with pytest.raises(ValueError, match=match):
-        make()
-
-
-@pytest.mark.parametrize("old,new,match", [
-    ('N = 200', 'N = 200.5', r"solve\.N: expected an integer"),
-    ('N = 200', 'N = "200"', r"solve\.N: expected an integer"),
-    ('length = "L"', 'length = true', r"rod\.length: expected a number"),
-    ('length = "L"', 'length = [1.0]', r"rod\.length: expected a number or an expression string"),
-    ('length = "L"', 'length = nan', r"rod: Rod\.length must be finite"),
-    ('tangent = [1, 0, 0]', 'tangent = "x"', r"start\.tangent: expected a list"),
-    ('tangent = [1, 0, 0]', 'tangent = [1, 0, 0]\ncolour = "red"', r"start: unknown key 'colour'"),
-    ('[rod]', '[rod]\nstiffness = 1', r"rod: unknown key 'stiffness'"),
-    ('[solve]', '[solve]\nsolver = "ipopt"', r"solve: unknown key 'solver'"),
-    ('description =', 'title = "x"\ndescription =', r"unknown key 'title'"),
-    ('type = "free"', 'type = "hinge"', r"end\.type: expected 'clamp', 'pin' or 'free'"),
-])
-def test_bad_problem_file_is_value_error(tmp_path, old, new, match):
-    text = (PROBLEMS / "cantilever-tip-load.toml").read_text()
-    assert old in text
-    path = tmp_path / "bad.toml"
-    path.write_text(text.replace(old, new, 1))
-    with pytest.raises(ValueError, match=r"bad\.toml: " + match):
-        R.problem(str(path))
+def test_sliding_pin_with_balanced_compression_is_unstable():
+    """Pin sliding along x pushed by (1, 0, 0), the free end by (−1, 0, 0): the straight
+    rod is in equilibrium, but free to turn about the pin under the compressive dead
+    loads.  The second variation in the tangent angle θ (L² metric) is
+    ∫ Bθ'² − Pθ² ds with free ends, whose lowest eigenvalue, of the rigid rotation
+    θ = const, is exactly −P: the discrete one too (the straight discrete rod bends by
+    nothing under a rigid rotation), so the verdict is 'unstable' with one negative
+    eigenvalue (the next, Bπ²/L² − P, is positive)."""
+    P = 1.0
+    sc = R.Scene(ROD, R.Pin(slide=(1, 0, 0), force=(P, 0, 0)), R.Free(force=(-P, 0, 0)))
+    res = R.solve(sc, N=20)
+    assert_feasible(res)
+    assert np.allclose(res.positions[:, 1:], 0.0, rtol=0, atol=1e-12)
+    assert res.energy == pytest.approx(P * 1.0, rel=1e-12)  # −F·x: −P·x₀ + P·(x₀ + L)
+    st = res.stability
+    assert st.verdict == "unstable" and st.negative == 1
+    assert st.smallest == pytest.approx(-P, rel=1e-9)

@@ -2,11 +2,12 @@
 closed forms), so that the timings compare like with like."""
 import numpy as np
 import pytest
+from helpers import TIP_ALPHA2
 
 import rodopt as R
 from rodopt.references import peers as _peers
 
-TIP = np.array([0.839358279175, -0.493457480397])  # α = 2, elliptic integrals
+TIP = TIP_ALPHA2[:2]  # α = 2, elliptic integrals
 
 
 @pytest.mark.parametrize("tol,cap", [(1e-4, 1e-5), (1e-8, 1e-10)])

@@ -6,6 +6,14 @@ Scenes: cantilevers under random 3D tip loads, with distributed loads, clamped�
 (random reachable end point, tangents and turns), clamped–pinned, pinned–pinned, and
 a sliding clamp; random length, stiffnesses and N.  Examples are derandomized (fixed
 seed), so a failure reproduces.
+
+A failed solve is allowed (it must then say so), but a solver that seldom converged
+would pass every example, so the share of successes per kind of scene is asserted too
+(``MIN_SUCCESS``): all of them for the load-controlled cantilevers, whose equilibrium
+branch is continuous from the unloaded rod that the default guess starts on; 80 % for
+the position-controlled kinds, whose random end points, tangents and turns give several
+equilibria and poor starts.  Today every example of every kind converges (25/25), so
+the 80 % leaves room for a few hard examples on another IPOPT release, not for a bug.
 """
 import math
 import time
@@ -32,6 +40,10 @@ def unit_vectors(planar):
 
 
 KINDS = ["cantilever", "heavy", "clamped", "clamp-pin", "pinned", "sliding"]
+EXAMPLES = 25
+#: the least share of the examples of each kind that must converge (see the docstring)
+MIN_SUCCESS = {"cantilever": 1.0, "heavy": 1.0, "clamped": 0.8, "clamp-pin": 0.8, "pinned": 0.8,
+               "sliding": 0.8}
 
 
 @st.composite
@@ -73,12 +85,25 @@ def end_miss(sup, x, L):
     return float(np.linalg.norm(v)) / L
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(data=st.data())
 @pytest.mark.parametrize("kind", KINDS)
-def test_success_is_always_finite_and_feasible(kind, data):
-    scene, N = data.draw(scenes(kind))
+def test_success_is_always_finite_and_feasible(kind):
+    outcomes = []
+
+    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(data=st.data())
+    def example(data):
+        scene, N = data.draw(scenes(kind))
+        outcomes.append(check_one(scene, N))
+
+    example()
+    assert len(outcomes) >= EXAMPLES
+    assert sum(outcomes) >= MIN_SUCCESS[kind] * len(outcomes), f"{sum(outcomes)}/{len(outcomes)} converged"
+
+
+def check_one(scene, N) -> bool:
+    """Solve one example; if it claims success, check the point independently.  Returns
+    whether it succeeded."""
     L = scene.rod.length
     t0 = time.perf_counter()
     res = R.solve(scene, N=N)
@@ -87,7 +112,7 @@ def test_success_is_always_finite_and_feasible(kind, data):
     event(f"{res.stats.model}: {res.status}")
     if not res.success:
         assert res.stability.verdict.startswith("unknown")
-        return
+        return False
     X, F = res.positions, res.frames
     assert np.all(np.isfinite(X)) and np.all(np.isfinite(F))
     assert all(math.isfinite(e) for e in (res.energy, res.bending_energy, res.twist_energy))
@@ -107,3 +132,4 @@ def test_success_is_always_finite_and_feasible(kind, data):
     if not scene.loads:
         assert math.isclose(res.energy, res.bending_energy + res.twist_energy - work,
                             rel_tol=1e-9, abs_tol=1e-9 * scene.rod.bending / L)
+    return True

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import fitted_order as order  # of |error|
 from numpy.polynomial import Chebyshev
 from scipy.optimize import brentq
 
@@ -50,11 +51,6 @@ def gl(f, a, b):
     moderately oscillating integrands used here."""
     x = 0.5 * (b - a) * XG + 0.5 * (a + b)
     return 0.5 * (b - a) * float(np.sum(WG * f(x)))
-
-
-def order(Ns, err):
-    """Observed convergence order: minus the slope of log|err| against log N."""
-    return -np.polyfit(np.log(np.asarray(Ns, float)), np.log(np.abs(err)), 1)[0]
 
 
 # ----------------------------------------------------------------------- curves

@@ -120,7 +120,10 @@ def test_jacobi_amplitude_inverts_f_near_m_one():
 
 
 def test_cantilever_tip_load_published_value():
-    # Mattiasson 1981: alpha = 2, vertical load; deflections 0.49346 and 1 - 0.83936 = 0.16064
+    # Mattiasson 1981: alpha = 2, vertical load; deflections 0.49346 and 1 - 0.83936 = 0.16064.
+    # The 12-digit tip is the Bisshopp-Drucker elliptic-integral solution evaluated with
+    # mpmath at 30 digits (as in the next test).  This is the only place the literal
+    # stands: the other tests take helpers.TIP_ALPHA2, computed from this closed form.
     sol = ref.cantilever_tip_load(2.0)
     assert_allclose(sol.tip[:2], [0.839358279175, -0.493457480397], rtol=1e-11)
     assert_allclose(1.0 - sol.tip[0], 0.16064, atol=5e-6)

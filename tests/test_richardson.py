@@ -3,10 +3,11 @@ the α = 2 cantilever.  The error expansion is a₂h² + a₃h³ + O(h⁴) (the 
 straight half edge at the free end), so two levels give order 3 and three levels order 4."""
 import numpy as np
 import pytest
+from helpers import TIP_ALPHA2
 
 import rodopt as R
 
-TIP = np.array([0.839358279175, -0.493457480397])
+TIP = TIP_ALPHA2[:2]
 SCENE = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2.0, 0)))
 
 

@@ -2,20 +2,26 @@
 
 Orders: the equal-edge discretisation with the node clamp is second order (midpoint
 rule on each cell, central differences of the tangent), so errors must fall like N⁻²;
-the fitted order is asserted within ±0.15 and the finest error is capped at a value a
-few times C·N⁻² with the constant read off the coarsest level's theory, not from rodopt.
+the fitted order is asserted within ±0.15 and the finest error is capped at C·N⁻² with
+the constant taken from the coarsest level's error against the reference
+(``helpers.second_order_cap``), or the error is compared with that of the discrete
+equilibrium where that is known in closed form.
+
+Grouping: solves of ordinary scenes against closed forms; hard scenes are in
+test_hard_cases.py, input validation in test_errors.py, statuses in test_statuses.py.
 """
 import math
 
 import numpy as np
 import pytest
+from helpers import TIP_ALPHA2, second_order_cap
 
 import rodopt as R
 
 ROD = R.Rod(length=1.0, bending=1.0, twisting=1.0)
-# α = PL²/B = 2 cantilever: tip from the elliptic-integral solution (Mattiasson 1981
-# tabulates the deflections 0.49346 / 0.16064)
-TIP_ALPHA2 = np.array([0.839358279175, -0.493457480397])
+# α = PL²/B = 2 cantilever: tip from the elliptic-integral solution (tests/helpers.py;
+# checked against Mattiasson 1981 in test_references.py)
+TIP = TIP_ALPHA2[:2]
 
 
 def cantilever(force=(0.0, -2.0, 0.0), **clamp):
@@ -36,15 +42,15 @@ def test_api_example_fields():
 
 def test_cantilever_alpha2_second_order(order):
     Ns = [20, 40, 80, 160]
-    errs = [np.linalg.norm(R.solve(cantilever(), N=N).tip[:2] - TIP_ALPHA2) for N in Ns]
+    errs = [np.linalg.norm(R.solve(cantilever(), N=N).tip[:2] - TIP) for N in Ns]
     assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
-    assert errs[-1] < 2e-5  # ≈ 0.3/N² at N = 160
+    assert errs[-1] <= second_order_cap(Ns, errs, slack=0.15)  # C from N = 20 (≈ 0.3/N²)
 
 
 def test_paper_edge_clamp_is_first_order(order):
     """The paper's clamp fixes the first edge: rigid half edge, O(1/N) (DESIGN.md)."""
     Ns = [20, 40, 80]
-    errs = [np.linalg.norm(R.solve(cantilever(), N=N, clamp="edge").tip[:2] - TIP_ALPHA2) for N in Ns]
+    errs = [np.linalg.norm(R.solve(cantilever(), N=N, clamp="edge").tip[:2] - TIP) for N in Ns]
     assert order(Ns, errs) == pytest.approx(1.0, abs=0.15)
 
 
@@ -53,20 +59,25 @@ def test_end_moment_circular_arc(m, order):
     """Pure bending: arc of curvature M/B; at ML/B = 2π a closed ring (tip back at 0)."""
     exact = np.array([math.sin(m) / m, (1.0 - math.cos(m)) / m, 0.0])
     Ns = [20, 40, 80, 160]
-    errs, eerrs = [], []
+    errs, eerrs, discrete = [], [], []
     for N in Ns:
         res = R.solve(R.Scene(ROD, R.Clamp(), R.Free(moment=m)), N=N)
         assert res.success
         errs.append(np.linalg.norm(res.tip - exact))
+        # the discrete equilibrium in closed form (test_hard_cases.py): half cell
+        # sin θ₁ = Mh/2B, then every node turns by arcsin(Mh/B)
+        th = math.asin(m / (2 * N)) + np.arange(N) * math.asin(m / N)
+        discrete.append(np.linalg.norm(np.array([np.cos(th).sum(), np.sin(th).sum(), 0.0]) / N - exact))
         eerrs.append(abs(res.energy - (0.5 * m * m - m * m)))  # ½BκL·κ − M·θ(L), θ(L) = m
         # discrete equilibrium: every interior turning angle equals arcsin(M h / B)
         turn = np.diff(res.tangent_angles)
         assert np.allclose(turn, math.asin(m / N), rtol=1e-9)
     assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
-    assert errs[-1] < 1e-5 * m**3  # cap at N = 160 (measured ≈ 3e-6 m^2.4)
+    # the tip error is that of the closed-form discrete equilibrium (IPOPT tol 1e-10)
+    assert np.allclose(errs, discrete, rtol=1e-6, atol=1e-9)
     # the moment works on the ghost end tangent, so the energy is second order too
     assert order(Ns, eerrs) == pytest.approx(2.0, abs=0.15)
-    assert eerrs[-1] < 2.0 * m**2 / 160**2  # cap: measured ≈ 1.6 m²·h² at the ring
+    assert eerrs[-1] <= second_order_cap(Ns, eerrs, slack=0.15)  # C from N = 20 (≈ 1.6 m²/N²)
 
 
 @pytest.mark.parametrize("C,turns", [(1.0, 0.5), (2.0, 0.6), (0.5, 2.5)])
@@ -110,12 +121,6 @@ def test_nlp_is_reused_for_new_numbers():
     R.solve(cantilever(force=(0, -1.0, 0)), N=37)
     res = R.solve(cantilever(force=(0, -2.0, 0)), N=37)
     assert res.stats.reused and res.stats.build_seconds == 0.0
-
-
-def test_max_iter_is_not_success():
-    res = R.solve(cantilever(force=(0, -20.0, 0)), N=50, max_iter=1)
-    assert not res.success and res.status == "max_iter"
-    assert "max_iter" in res.message
 
 
 def test_sliding_end_missed_by_the_straight_start(order):

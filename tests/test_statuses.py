@@ -169,18 +169,6 @@ def test_converged_with_violated_constraints_is_inaccurate():
     assert miss > FEASIBILITY_TOL
 
 
-def test_unresisted_sliding_clamp_is_never_a_success():
-    """A sliding clamp pulled along its slide, nothing resisting: today IPOPT reports
-    Diverging_Iterates; with the proposed Scene check it is a ValueError."""
-    try:
-        scene = R.Scene(ROD, R.Clamp(slide=(1, 0, 0), force=(1, 0, 0)), R.Free())
-    except ValueError as exc:
-        assert "no equilibrium" in str(exc)
-        return
-    res = R.solve(scene, N=10)
-    assert res.status == "diverged" and not res.success
-
-
 def test_framed_hairpin_gives_invalid_number_not_nan_success():
     """A 180° turn in a framed guess: the Bishop transport is undefined (NaN directors)."""
     sc = R.Scene(ROD, R.Clamp(), R.Clamp(position=(0, 0.3, 0), tangent=(-1, 0, 0), turns=0.5))
