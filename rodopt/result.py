@@ -231,10 +231,14 @@ class Result:
     @property
     def arclengths(self) -> np.ndarray:
         """Arc length of each node, (N+1,), in length units: ``i·L/N`` with equal edges
-        (exactly, also for a Richardson result, whose extrapolated chords are unequal),
-        else the polygon's cumulative length scaled to ``L``."""
+        (equal within each span between interior points; exactly, also for a Richardson
+        result, whose extrapolated chords are unequal), else the polygon's cumulative
+        length scaled to ``L``."""
         L = self.scene.rod.length
         if self.stats.length_mode == "equal":
+            sol = self.solution
+            if sol is not None and getattr(sol.structure, "spans", ()):  # equal within spans
+                return sol.structure.node_fractions() * L
             return np.linspace(0.0, L, len(self.positions))
         seg = np.linalg.norm(np.diff(self.positions, axis=0), axis=1)
         s = np.concatenate([[0.0], np.cumsum(seg)])

@@ -325,6 +325,58 @@ class UniformLoad:
                            vector3("UniformLoad.force_per_length", self.force_per_length))
 
 
+@dataclass(frozen=True)
+class PointLoad:
+    """A dead force at an interior point of the rod.
+
+    Parameters
+    ----------
+    at : float
+        Arc length of the point, in length units, strictly between 0 and L (a force at
+        an end is that support's ``force``).
+    force : (3,) float
+        In force units.
+
+    Notes
+    -----
+    rodopt puts a node there: with equal edges the mesh is equal within each span
+    between such points (``rodopt.nlp.structure.span_counts``), which keeps the error
+    O(h²) (measured in the tests).
+    """
+
+    at: float
+    force: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "at", finite_scalar("PointLoad.at", self.at))
+        object.__setattr__(self, "force", vector3("PointLoad.force", self.force))
+
+
+@dataclass(frozen=True)
+class PointSupport:
+    """The rod passes through a fixed point at an interior arc length, free to turn
+    there (an interior pin), or free to slide along a line through it (a guide).
+
+    Parameters
+    ----------
+    at : float
+        Arc length, in length units, strictly between 0 and L.
+    position : (3,) float
+        The point, in length units.
+    slide : (3,) float, optional
+        If given, the rod's point may move along this direction (a guide or roller).
+    """
+
+    at: float
+    position: Vec3 = (0.0, 0.0, 0.0)
+    slide: Optional[Vec3] = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "at", finite_scalar("PointSupport.at", self.at))
+        object.__setattr__(self, "position", vector3("PointSupport.position", self.position))
+        object.__setattr__(self, "slide", _slide("PointSupport.slide", self.slide))
+
+
 Support = Union[Clamp, Pin, Free]
 
 
@@ -361,14 +413,17 @@ class Scene:
     rod : Rod
     start, end : Clamp | Pin | Free
         The supports at arc length 0 and ``L``.
-    loads : tuple of UniformLoad
-        Distributed loads.
+    loads : tuple of UniformLoad and PointLoad
+        Distributed loads and forces at interior points.
+    supports : tuple of PointSupport
+        Interior supports (pins or guides at an arc length).
     """
 
     rod: Rod
     start: Support = field(default_factory=Clamp)
     end: Support = field(default_factory=Free)
-    loads: Tuple[UniformLoad, ...] = ()
+    loads: Tuple[Union[UniformLoad, PointLoad], ...] = ()
+    supports: Tuple[PointSupport, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.rod, Rod):
@@ -380,10 +435,57 @@ class Scene:
                                  f"got {type(s).__name__}")
         loads = tuple(self.loads) if isinstance(self.loads, (list, tuple)) else (self.loads,)
         for q in loads:
-            if not isinstance(q, UniformLoad):
-                raise ValueError(f"Scene.loads must contain rodopt.UniformLoad, got {type(q).__name__}")
+            if not isinstance(q, (UniformLoad, PointLoad)):
+                raise ValueError("Scene.loads must contain rodopt.UniformLoad or rodopt.PointLoad, "
+                                 f"got {type(q).__name__}")
         object.__setattr__(self, "loads", loads)
+        sup = tuple(self.supports) if isinstance(self.supports, (list, tuple)) else (self.supports,)
+        for k in sup:
+            if not isinstance(k, PointSupport):
+                raise ValueError(f"Scene.supports must contain rodopt.PointSupport, got {type(k).__name__}")
+        object.__setattr__(self, "supports", sup)
+        L = self.rod.length
+        for kind, items in (("PointLoad", self.point_loads), ("PointSupport", sup)):
+            for k in items:
+                if not 0.0 < k.at < L:
+                    raise ValueError(f"{kind}.at must be strictly between 0 and the rod length {L:g}, got "
+                                     f"{k.at:g} (a force at an end is the end support's force)")
+        ats = [k.at for k in sup]
+        if len(set(ats)) != len(ats):
+            raise ValueError(f"Scene.supports: two PointSupports at the same arc length ({sorted(ats)})")
         self._check_supports()
+        self._check_interior_supports()
+
+    def _check_interior_supports(self) -> None:
+        """Consecutive held points (ends that fix a position, interior supports) must be
+        reachable along the rod between them, and not exactly taut unless one slides."""
+        held = [(0.0, self.start.position, self.start.slide)] if _fixes_position(self.start) else []
+        held += [(k.at, k.position, k.slide) for k in sorted(self.supports, key=lambda k: k.at)]
+        if _fixes_position(self.end):
+            held.append((self.rod.length, self.end.position, self.end.slide))
+        if not self.supports:
+            return
+        for (sa, pa, da), (sb, pb, db) in zip(held[:-1], held[1:]):
+            da_ = None if da is None else np.array(da)
+            db_ = None if db is None else np.array(db)
+            gap = _lines_distance(np.array(pa), da_, np.array(pb), db_)
+            span = sb - sa
+            if gap > span * (1.0 + 1e-12):
+                raise ValueError(f"infeasible scene: the supports at arc lengths {sa:g} and {sb:g} are "
+                                 f"{gap:.6g} apart, more than the {span:.6g} of rod between them "
+                                 "(Scene.supports)")
+            if da is None and db is None and gap > span * (1.0 - 1e-12):
+                raise ValueError(f"degenerate scene: the supports at arc lengths {sa:g} and {sb:g} are "
+                                 f"exactly the {span:.6g} of rod between them apart (a taut straight "
+                                 "span); let one of them slide (slide=...)")
+
+    @property
+    def uniform_loads(self) -> Tuple[UniformLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, UniformLoad))
+
+    @property
+    def point_loads(self) -> Tuple[PointLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, PointLoad))
 
     @property
     def anchor(self) -> np.ndarray:
@@ -399,7 +501,7 @@ class Scene:
 
         def move(s):
             return s if isinstance(s, Free) else replace(s, position=tuple(np.asarray(s.position) + d))
-        return Scene(self.rod, move(self.start), move(self.end), self.loads)
+        return Scene(self.rod, move(self.start), move(self.end), self.loads, tuple(map(move, self.supports)))
 
     def _check_supports(self) -> None:
         a, b, L = self.start, self.end, self.rod.length
@@ -413,7 +515,8 @@ class Scene:
             held = a if _fixes_position(a) else b
             if held.slide is not None:
                 total = np.asarray(a.force) + np.asarray(b.force) + L * sum(
-                    (np.asarray(q.force_per_length) for q in self.loads), np.zeros(3))
+                    (np.asarray(q.force_per_length) for q in self.uniform_loads), np.zeros(3)) + sum(
+                    (np.asarray(q.force) for q in self.point_loads), np.zeros(3))
                 along = float(np.dot(total, held.slide))
                 if abs(along) > 1e-12 * max(float(np.max(np.abs(total))), 1e-300):
                     raise ValueError(

@@ -75,8 +75,10 @@ def dead_load_total(scene) -> np.ndarray:
     if isinstance(scene, Ring):
         return np.zeros(3)
     total = np.asarray(scene.start.force) + np.asarray(scene.end.force)
-    for q in scene.loads:
+    for q in scene.uniform_loads:
         total = total + scene.rod.length * np.asarray(q.force_per_length)
+    for q in scene.point_loads:
+        total = total + np.asarray(q.force)
     return total
 
 
@@ -206,7 +208,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         if isinstance(scene, Ring):
             raise ValueError("richardson is not available for a Ring: its gauge (first edge of the "
                              "regular N-gon) differs between N and 2N")
-        sts = [replace(st, N=st.N * 2**k) for k in range(richardson)]
+        sts = [st.refined(2**k) for k in range(richardson)]
         for level in sts[1:]:
             check_edge_clamp_reach(scene, level)
         if isinstance(initial, Solution):
@@ -226,7 +228,7 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     elif isinstance(scene, Ring):
         x0 = nlp.pack(ring_state(scene, st.N, initial))
     else:
-        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
+        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal", nodes=st.node_fractions(),
                                     directors=st.model == "framed"))
     t1 = time.perf_counter()
     x, lam_g, ipstats, status = run_solver(nlp, x0, p)

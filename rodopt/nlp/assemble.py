@@ -21,7 +21,7 @@ from rodopt.scene import Clamp, Free, Ring, Scene
 from . import stability as stab
 from .build import RodNLP
 from .cache import cached
-from .parameters import bending_scale, param_slices, scene_parameters
+from .parameters import FIXED_SIZE, bending_scale, param_slices, scene_parameters
 from .state import EdgeState
 from .status import Status
 from .status import make as make_status
@@ -153,6 +153,11 @@ def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: flo
             m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
             moment = m * (B / L)
         out[name] = Reaction(force=force, moment=moment)
+    if not isinstance(scene, Ring) and scene.supports:  # interior supports: ∂L/∂(their point)
+        base = FIXED_SIZE + 3 * len(scene.point_loads)
+        for k in range(len(scene.supports)):
+            f = dLdp[base + 6 * k: base + 6 * k + 3] * (B / L**2)
+            out[f"support{k + 1}"] = Reaction(force=f, moment=np.zeros(3))
     return out
 
 

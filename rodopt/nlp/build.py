@@ -31,7 +31,7 @@ from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
 from .ipopt import bounds_dm, solver_options
-from .parameters import FIXED_SIZE, natural_size, param_slices
+from .parameters import FIXED_SIZE, natural_size, param_slices, point_size
 from .state import EdgeState
 from .structure import Structure
 
@@ -66,6 +66,10 @@ class _Slices(dict):
     def __missing__(self, name: str):
         v = self[name] = self._p[self._slices[name]]
         return v
+
+    def vector(self, start: int, n: int):
+        """``p[start:start+n]`` outside the named fixed block (interior points)."""
+        return self._p[start:start + n]
 
 
 class _Rows:
@@ -118,6 +122,9 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
         rows.append(("spin_s", 1, -inf, inf))
     if st.end_torque:
         rows.append(("spin_e", 1, -inf, inf))
+    for k, (_, slides) in enumerate(st.point_supports):
+        if slides:
+            rows.append((f"sigma_p{k}", 1, -inf, inf))
     slices, k = {}, 0
     for name, n, _, _ in rows:
         slices[name] = slice(k, k + n)
@@ -180,7 +187,7 @@ def edge_directions(st: Structure, V: dict, P: dict) -> Directions:
 def edge_lengths(st: Structure, V: dict) -> tuple:
     """``(r, λ)``: edge lengths (1 × N; numpy constants with equal edges, so the weights
     fold into the graph) and the length ratio λ = ℓ/L (a variable in penalty mode)."""
-    r = V["length"].T if st.length_mode != "equal" else np.full((1, st.N), 1.0 / st.N)
+    r = V["length"].T if st.length_mode != "equal" else st.edge_fractions()[None, :]
     return r, (V["lambda"] if st.length_mode == "penalty" else 1.0)
 
 
@@ -312,6 +319,9 @@ def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows
     for tag, on in (("s", st.start_torque), ("e", st.end_torque)):
         if on:  # a dead axial torque works on the clamp frame's rotation about its tangent
             W += P[f"torque_{tag}"] * V[f"spin_{tag}"]
+    base = FIXED_SIZE
+    for k, j in enumerate(st.point_loads):  # a point load works on its node
+        W += ca.dot(P.vector(base + 3 * k, 3)[:dim], node_position(dim, x0, dirs, r, j))
     if not st.distributed:
         return W
     q, T = P["load"][:dim], dirs.T
@@ -322,9 +332,23 @@ def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows
                             (Q[:, :-1] - Q[:, 1:] - 0.5 * (r[:, :-1] + r[:, 1:])).T), N)
         return W + ca.dot(q, (Q[:, 0] + 0.5 * r[:, 0]) * x0
                           + ca.sum2(ca.repmat(Q * r, dim, 1) * T[:dim, :]))
-    h = 1.0 / N
-    w = ca.DM(1.0 - (np.arange(1, N + 1) - 0.5) * h).T  # Σ_{i>=j} w_i, 1×N
-    return W + ca.dot(q, x0 + ca.sum2(ca.repmat(h * w, dim, 1) * T[:dim, :]))
+    if not st.spans:
+        h = 1.0 / N
+        w = ca.DM(1.0 - (np.arange(1, N + 1) - 0.5) * h).T  # Σ_{i>=j} w_i, 1×N
+        return W + ca.dot(q, x0 + ca.sum2(ca.repmat(h * w, dim, 1) * T[:dim, :]))
+    # unequal spans: trapezoid node weights w_j = (r_j + r_{j+1})/2, and edge i carries
+    # r_i Σ_{j>=i} w_j of the load's work
+    re = st.edge_fractions()
+    wn = np.concatenate([[0.5 * re[0]], 0.5 * (re[:-1] + re[1:]), [0.5 * re[-1]]])
+    tail = np.cumsum(wn[::-1])[::-1][1:]  # Σ_{j>=i} w_j for edges i = 1..N
+    return W + ca.dot(q, x0 + ca.sum2(ca.repmat(ca.DM(re * tail).T, dim, 1) * T[:dim, :]))
+
+
+def node_position(dim: int, x0, dirs: Directions, r, j: int):
+    """Node ``j``: ``x_0 + Σ_{i<=j} r_i t_i`` (a dense row, like the end position)."""
+    if j == 0:
+        return x0
+    return x0 + ca.sum2(ca.repmat(r[:, :j], dim, 1) * dirs.T[:dim, :j])
 
 
 def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
@@ -339,7 +363,7 @@ def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
     return slice(u0, len(rows))
 
 
-def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, xN,
+def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, x0, xN,
                         rows: _Rows):
     """The end support's position, a ring's gauge and the length rows; returns the
     penalty mode's extra objective (0 otherwise)."""
@@ -355,6 +379,11 @@ def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ra
         rows.add(xN - P["pos_e"][:dim], dim)
         half = N // 2
         rows.add(ca.dot(P["gauge"], ca.sum2(ca.repmat(r[:, :half], 3, 1) * dirs.T[:, :half])), 1)
+    base = FIXED_SIZE + 3 * len(st.point_loads)
+    for k, (j, slides) in enumerate(st.point_supports):
+        q, d = P.vector(base + 6 * k, 3)[:dim], P.vector(base + 6 * k + 3, 3)[:dim]
+        target = q + V[f"sigma_p{k}"] * d if slides else q
+        rows.add(node_position(dim, x0, dirs, r, j) - target, dim)
     if st.length_mode == "total":
         rows.add(ca.sum2(r) - 1.0, 1)
     elif st.length_mode == "penalty":
@@ -394,13 +423,13 @@ class RodNLP:
                  p: Optional[ca.MX] = None, natural_offset: Optional[int] = None) -> None:
         self.st = st
         S = ca.MX if graph == "mx" else ca.SX
-        self.p = p = S.sym("p", FIXED_SIZE + natural_size(st)) if p is None else p
+        self.p = p = S.sym("p", FIXED_SIZE + point_size(st) + natural_size(st)) if p is None else p
         P = _Slices(p, param_slices())  # the named parameters, sliced on first use
         # the natural shape at the nodes, (N+1) × 3 (κ̂2, κ̂3, τ̂), after the fixed block
         # (or at ``natural_offset`` in a stack of levels)
         K = None
         if st.natural:
-            off = FIXED_SIZE if natural_offset is None else natural_offset
+            off = FIXED_SIZE + point_size(st) if natural_offset is None else natural_offset
             K = ca.reshape(p[off:off + natural_size(st)], st.N + 1, 3)
         self.slices, self.lbx, self.ubx = variable_layout(st)
         self.x = S.sym("x", int(self.lbx.size))
@@ -416,7 +445,7 @@ class RodNLP:
         E_bend, E_twist = elastic_energy(st, V, P, dirs, r, ratio, K)
         W = load_work(st, V, P, dirs, r, x0, xN, rows)
         self.unit_rows = unit_constraints(st, dirs, rows)
-        extra = support_constraints(st, V, P, dirs, r, ratio, xN, rows)
+        extra = support_constraints(st, V, P, dirs, r, ratio, x0, xN, rows)
         self.f = f = E_bend + E_twist - W + extra
 
         self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)
@@ -544,7 +573,7 @@ def unpack(nlp, x: np.ndarray, p: np.ndarray, x0: Optional[np.ndarray] = None) -
             if fixed:  # an edge clamp's director, turned by its spin if it carries a torque
                 t, n, a = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]], spin[0 if tag == "s" else 1]
                 d2[k] = np.cos(a) * n + np.sin(a) * np.cross(t, n)
-    r = x[sl["length"]] if "length" in sl else np.full(N, 1.0 / N)
+    r = x[sl["length"]] if "length" in sl else st.edge_fractions()
     sigma = np.array([x[sl["sigma_s"]][0] if "sigma_s" in sl else 0.0,
                       x[sl["sigma_e"]][0] if "sigma_e" in sl else 0.0])
     if x0 is None:

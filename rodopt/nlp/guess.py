@@ -33,11 +33,12 @@ def _arc_half_angle(ratio: float) -> float:
     return brentq(lambda p: math.sin(p) / p - ratio, 1e-12, math.pi)
 
 
-def _default_curve(scene: Scene, N: int) -> np.ndarray:
-    """Nodes (N+1, 3) of the default initial curve, in units of L."""
+def _default_curve(scene: Scene, N: int, nodes: Optional[np.ndarray] = None) -> np.ndarray:
+    """Nodes (N+1, 3) of the default initial curve, in units of L, at the arc-length
+    fractions ``nodes`` (default: equal edges)."""
     L = scene.rod.length
     a, b = scene.start, scene.end
-    s = np.linspace(0.0, 1.0, N + 1)
+    s = np.linspace(0.0, 1.0, N + 1) if nodes is None else np.asarray(nodes, dtype=float)
     fixed_a = not isinstance(a, Free)
     fixed_b = not isinstance(b, Free)
     target = None
@@ -81,7 +82,8 @@ def _default_curve(scene: Scene, N: int) -> np.ndarray:
         return pa + np.outer(xc, c) + np.outer(yw, w)
     if fixed_a:
         t = np.asarray(a.tangent) if isinstance(a, Clamp) else _line_direction(scene)
-        if isinstance(a, Clamp) and isinstance(b, Free) and b.moment == 0.0 and not scene.loads:
+        if isinstance(a, Clamp) and isinstance(b, Free) and b.moment == 0.0 and not scene.loads \
+                and not scene.supports:
             hanging = _hanging_curve(t, np.asarray(b.force) * L * L / scene.rod.B2, s)
             if hanging is not None:
                 return np.asarray(a.position) / L + hanging
@@ -170,11 +172,16 @@ def _sigma(scene: Scene, X: np.ndarray) -> np.ndarray:
 
 
 def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = None,
-                     equal: bool = True, directors: bool = True) -> EdgeState:
-    """An ``EdgeState`` from nodes ``X`` (N+1, 3) in units of L."""
+                     equal: bool = True, directors: bool = True,
+                     nodes: Optional[np.ndarray] = None) -> EdgeState:
+    """An ``EdgeState`` from nodes ``X`` (N+1, 3) in units of L (``equal``: the edge
+    lengths of the mesh whose node fractions are ``nodes``, default equal)."""
     N = len(X) - 1
     dirs = geometry.tangents(X)
-    r = np.full(N, 1.0 / N) if equal else geometry.lengths(X)
+    if equal:
+        r = np.full(N, 1.0 / N) if nodes is None else np.diff(np.asarray(nodes, dtype=float))
+    else:
+        r = geometry.lengths(X)
     theta = np.unwrap(np.arctan2(dirs[:, 1], dirs[:, 0]))
     if isinstance(scene.start, Clamp):
         a0 = math.atan2(scene.start.tangent[1], scene.start.tangent[0])
@@ -186,7 +193,7 @@ def state_from_curve(scene: Scene, X: np.ndarray, d2: Optional[np.ndarray] = Non
 
 
 def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
-                  directors: bool = True) -> EdgeState:
+                  directors: bool = True, nodes: Optional[np.ndarray] = None) -> EdgeState:
     """The initial configuration for ``solve``.
 
     Parameters
@@ -199,10 +206,10 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
         length); or a ``Result`` (its nodes and directors, resampled if N differs).
     """
     L = scene.rod.length
-    s = np.linspace(0.0, L, N + 1)
+    s = np.linspace(0.0, L, N + 1) if nodes is None else np.asarray(nodes, dtype=float) * L
     d2 = None
     if initial is None:
-        X = _default_curve(scene, N)
+        X = _default_curve(scene, N, nodes)
     elif isinstance(initial, Result):
         P, F = initial.positions, initial.frames
         if not (np.all(np.isfinite(P)) and np.all(np.isfinite(F))):
@@ -232,19 +239,20 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
         raise ValueError("initial guess produced non-finite positions")
     if np.any(geometry.lengths(X) <= 0):
         raise ValueError("initial guess has coincident consecutive nodes")
-    state = state_from_curve(scene, X, d2, equal, directors)
+    state = state_from_curve(scene, X, d2, equal, directors, nodes)
     sol = initial.solution if isinstance(initial, Result) else None
     if sol is not None and sol.nlp is not None and state.spin is not None and np.any(state.spin):
         state.spin = sol.nlp.unpack(sol.x, sol.p).spin  # the torque clamps' tracked rotations
     return state
 
 
-def default_states(scene: Scene, Ns: list, directors: bool) -> list:
+def default_states(scene: Scene, Ns: list, directors: bool, nodes: Optional[np.ndarray] = None) -> list:
     """Default equal-edge starts at the resolutions ``Ns`` (each a divisor of the last):
     the default curve is a function of arc length, so it is computed once, at the
-    finest resolution, and subsampled (Richardson levels)."""
-    X = _default_curve(scene, Ns[-1])
-    return [state_from_curve(scene, X[:: Ns[-1] // N], None, True, directors) for N in Ns]
+    finest resolution (node fractions ``nodes``), and subsampled (Richardson levels)."""
+    X = _default_curve(scene, Ns[-1], nodes)
+    nd = np.linspace(0.0, 1.0, Ns[-1] + 1) if nodes is None else np.asarray(nodes)
+    return [state_from_curve(scene, X[:: Ns[-1] // N], None, True, directors, nd[:: Ns[-1] // N]) for N in Ns]
 
 
 def resampled(P: np.ndarray, d2: np.ndarray, s: np.ndarray) -> tuple:

@@ -2,9 +2,10 @@
 L²/B, moments · L/B, loads · L³/B, with B the ``bending_scale``), in one flat parameter
 vector, and the checks that need them.
 
-The vector is a fixed block (``PARAM_ORDER``: supports, loads, stiffness ratios) followed,
-for a naturally shaped rod, by the natural shape at the nodes (``natural_block``): a sweep
-over any of these numbers reuses the built NLP.
+The vector is a fixed block (``PARAM_ORDER``: supports, loads, stiffness ratios), the
+interior points' block (``point_block``: point loads, interior supports), and, for a
+naturally shaped rod, the natural shape at the nodes (``natural_block``; one per level in
+a stack): a sweep over any of these numbers reuses the built NLP.
 """
 from __future__ import annotations
 
@@ -37,6 +38,23 @@ def param_slices() -> dict[str, slice]:
 def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
     """The fixed block in ``PARAM_ORDER``."""
     return np.concatenate([np.asarray(p[name], dtype=float).reshape(-1) for name in PARAM_ORDER])
+
+
+def point_size(st: Structure) -> int:
+    """Length of the interior-points block: each PointLoad's force (3), each
+    PointSupport's position and slide direction (3 + 3)."""
+    return 3 * len(st.point_loads) + 6 * len(st.point_supports)
+
+
+def point_block(scene, B: float) -> np.ndarray:
+    """The interior points' numbers, nondimensional: forces · L²/B, positions / L."""
+    if isinstance(scene, Ring):
+        return np.zeros(0)
+    L = scene.rod.length
+    parts = [np.asarray(q.force) * (L * L / B) for q in scene.point_loads]
+    for k in scene.supports:
+        parts += [np.asarray(k.position) / L, np.zeros(3) if k.slide is None else np.asarray(k.slide)]
+    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 def natural_size(st: Structure) -> int:
@@ -97,7 +115,7 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
     p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
     for tag, s in (("s", scene.start), ("e", scene.end)):
         p[f"torque_{tag}"] = np.array([s.torque * ms if isinstance(s, Clamp) and s.torque is not None else 0.0])
-    q = sum((np.asarray(load.force_per_length) for load in scene.loads), z3)
+    q = sum((np.asarray(load.force_per_length) for load in scene.uniform_loads), z3)
     p["load"] = np.asarray(q) * qs
     p["gauge"] = z3
     return p
@@ -153,7 +171,8 @@ def check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
         # a sin² node resists a moment of at most B/h (the ghost half cell 2B/h); with other
         # loads acting the bound is not sharp, so only the certain case is refused
         m = abs(scene.end.moment) * scene.rod.length / bending_scale(scene, st.model)
-        pure = not scene.loads and not np.any(scene.end.force) and not np.any(scene.start.force)
+        pure = (not scene.loads and not scene.supports and not np.any(scene.end.force)
+                and not np.any(scene.start.force))
         limit = 1.0 if pure else 2.0
         if m / st.N > limit:
             raise ValueError(f"no discrete equilibrium: the end moment |M|h/B = {m / st.N:.3g} exceeds "
@@ -186,7 +205,7 @@ def scene_parameters(scene, st: Structure) -> np.ndarray:
     B = bending_scale(scene, st.model)
     fixed = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
                                else scaled_parameters(scene, B))
-    p = np.concatenate([fixed, natural_block(scene, st)])
+    p = np.concatenate([fixed, point_block(scene, B), natural_block(scene, st)])
     check_scene_numbers(scene, st, p)
     return p
 

@@ -16,9 +16,9 @@ projected onto them.
 **One branch.**  Extrapolation is only meaningful when the levels are discretisations of
 the same equilibrium.  Their difference is then the O(h²) of the discretisation, which
 is bounded by the resolution of the shape: ``|X_2N − X_N| ≲ ψ² L`` and
-``|E_2N − E_N| ≲ ψ² (|E_el| + |W|)`` with ψ the largest turning or twist angle per edge of
-the N level (the O(h²) constants measured on the named problems are 0.1–0.2, so the
-factor ``BRANCH_FACTOR = 1`` leaves a margin of 5–10).  Levels that differ by more landed
+``|E_2N − E_N| ≲ ψ² (|E_el| + |W|)`` with ψ² = max((κh)², (h/L)²), κh the largest turning
+or twist angle per edge of the N level (the O(h²) constants measured on the named
+problems are 0.1–0.2, so the factor ``BRANCH_FACTOR = 1`` leaves a margin of 5–10).  Levels that differ by more landed
 on different equilibria: the finer levels are then solved again, warm-started from the
 N level's shape (one branch followed through the levels), and if they still differ the
 result is status ``mixed_branches``, never a success.
@@ -53,6 +53,11 @@ from .status import make as make_status
 
 #: levels whose difference exceeds this × ψ² (see the module docstring) are on two branches
 BRANCH_FACTOR = 1.0
+#: the energy's O(h²) constant is larger where κ' jumps (a point load or an interior
+#: support: 12 measured on a continuous beam), and mirror branches have equal energies
+#: anyway, so the shape decides and the energy is checked 20× more loosely (it catches
+#: levels whose shapes agree but whose twist windings do not)
+ENERGY_FACTOR = 20.0
 
 
 def combine(values: list):
@@ -82,13 +87,15 @@ def branch_mismatch(shapes: list, posts: list, L: float) -> Optional[str]:
     differs (nondimensional energies in ``posts``, nodes in ``shapes``)."""
     for k in range(len(shapes) - 1):
         a, b = shapes[k], shapes[k + 1]
-        psi2 = resolution(a) ** 2
+        # the O(h²) of one branch: (κh)² where the shape turns fast (boundary layers), and
+        # (h/L)² of the shape's own scale where it is nearly straight
+        psi2 = max(resolution(a) ** 2, (1.0 / (len(a.X) - 1)) ** 2)
         dx = float(np.max(np.linalg.norm(b.X[::2] - a.X, axis=1))) / L
         pa, pb = posts[k], posts[k + 1]
         ea, eb = pa.bending + pa.twist - pa.work, pb.bending + pb.twist - pb.work
         scale = abs(pa.bending) + abs(pa.twist) + abs(pa.work)
         de = abs(eb - ea)
-        if dx > BRANCH_FACTOR * psi2 + 1e-8 or de > BRANCH_FACTOR * psi2 * scale + 1e-10:
+        if dx > BRANCH_FACTOR * psi2 + 1e-8 or de > ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10:
             Na, Nb = len(a.X) - 1, len(b.X) - 1
             return (f"levels N = {Na} and {Nb} differ by {dx:.3g} L in shape and {de:.3g} B/L in "
                     f"energy, against ψ² = {psi2:.3g} for one branch")
@@ -115,12 +122,13 @@ def _starts(scene, sts: list, stack, initial, shape0=None) -> np.ndarray:
     if shape0 is not None:
         states = [shape0.state]
         for st in sts[1:]:
-            X, d2 = resampled(shape0.X, shape0.frames[:, :, 1], np.linspace(0.0, L, st.N + 1))
-            states.append(state_from_curve(scene, X / L, d2 if framed else None, True, framed))
+            X, d2 = resampled(shape0.X, shape0.frames[:, :, 1], st.node_fractions() * L)
+            states.append(state_from_curve(scene, X / L, d2 if framed else None, True, framed, st.node_fractions()))
     elif initial is None:
-        states = default_states(scene, [st.N for st in sts], directors=framed)
+        states = default_states(scene, [st.N for st in sts], directors=framed, nodes=sts[-1].node_fractions())
     else:
-        states = [initial_state(scene, st.N, initial, equal=True, directors=framed) for st in sts]
+        states = [initial_state(scene, st.N, initial, equal=True, directors=framed, nodes=st.node_fractions())
+                  for st in sts]
     return np.concatenate([lv.pack(es) for es, lv in zip(states, stack.levels)])
 
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from .build import PostValues, RodNLP
 from .ipopt import bounds_dm, solver_options
-from .parameters import FIXED_SIZE, natural_size
+from .parameters import FIXED_SIZE, natural_size, point_size
 
 
 def stack_layout(stack, levels: list) -> None:
@@ -56,9 +56,10 @@ class StackedNLP:
 
     def __init__(self, structures: list, ipopt: dict) -> None:
         sizes = [natural_size(st) for st in structures]
-        p = ca.MX.sym("p", FIXED_SIZE + sum(sizes))
-        # one shared p: the fixed block, then each level's natural-shape block
-        offsets = FIXED_SIZE + np.cumsum([0] + sizes[:-1])
+        shared = FIXED_SIZE + point_size(structures[0])
+        p = ca.MX.sym("p", shared + sum(sizes))
+        # one shared p: the fixed and interior-points blocks, then each level's natural shape
+        offsets = shared + np.cumsum([0] + sizes[:-1])
         self.levels = [RodNLP(st, None, p=p, natural_offset=int(o)) for st, o in zip(structures, offsets)]
         stack_layout(self, self.levels)
         # the stacked variables are the concatenation of the levels' own symbols (valid

@@ -20,7 +20,7 @@ steel wire and for a unit rod.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal, Optional, get_args
 
 import numpy as np
@@ -106,7 +106,12 @@ def classify(scene: Scene) -> str:
                 vectors.append(s.slide)
         if isinstance(s, Clamp):
             vectors.append(s.tangent)
-    vectors += [q.force_per_length for q in scene.loads]
+    vectors += [q.force_per_length for q in scene.uniform_loads]
+    vectors += [q.force for q in scene.point_loads]
+    for k in scene.supports:
+        vectors.append(k.position)
+        if k.slide is not None:
+            vectors.append(k.slide)
     planar = all(_in_plane(np.asarray(v)) for v in vectors)
     clamps = [s for s in (scene.start, scene.end) if isinstance(s, Clamp)]
     rod = scene.rod
@@ -158,6 +163,30 @@ class Structure:
     natural: bool = False  # natural curvature (and twist, framed) as per-node parameters
     start_torque: bool = False  # the start clamp's frame turns about its tangent under a dead torque
     end_torque: bool = False
+    spans: tuple = ()  # (fraction of L, edges) per span between interior points; () = uniform
+    point_loads: tuple = ()  # node index of each PointLoad
+    point_supports: tuple = ()  # (node index, slides) of each PointSupport
+
+    def refined(self, factor: int) -> "Structure":
+        """The same structure with every span's edges multiplied by ``factor`` (the
+        Richardson levels: the coarse nodes are nodes of the fine mesh)."""
+        return replace(self, N=self.N * factor, spans=tuple((f, n * factor) for f, n in self.spans),
+                       point_loads=tuple(j * factor for j in self.point_loads),
+                       point_supports=tuple((j * factor, s) for j, s in self.point_supports))
+
+    def edge_fractions(self) -> np.ndarray:
+        """Edge lengths in units of L, (N,): equal within each span."""
+        if not self.spans:
+            return np.full(self.N, 1.0 / self.N)
+        return np.concatenate([np.full(n, f / n) for f, n in self.spans])
+
+    def node_fractions(self) -> np.ndarray:
+        """Arc length of each node in units of L, (N+1,)."""
+        if not self.spans:
+            return np.arange(self.N + 1) / self.N
+        s = np.concatenate([[0.0], np.cumsum(self.edge_fractions())])
+        s[-1] = 1.0
+        return s
     anisotropic: bool = False  # B3 ≠ B2 in the framed model (the ratio is a parameter)
 
     @property
@@ -182,7 +211,7 @@ class Structure:
             return 3
         a, b = self.fixed_edges
         both_fixed = self.start != "free" and self.end != "free"
-        return max(2, 1 + int(a) + int(b) + int(both_fixed))
+        return max(2, 1 + int(a) + int(b) + int(both_fixed), len(self.spans))
 
 
 def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "sin",
@@ -238,17 +267,53 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         start=support_kind(a), end=support_kind(b), start_form=form(a), end_form=form(b),
         start_slide=not isinstance(a, Free) and a.slide is not None,
         end_slide=not isinstance(b, Free) and b.slide is not None,
-        distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.loads),
+        distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.uniform_loads),
         end_moment=isinstance(b, Free) and b.moment != 0.0,
         mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen,
         natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic,
         start_torque=isinstance(a, Clamp) and a.torque is not None,
-        end_torque=isinstance(b, Clamp) and b.torque is not None)
+        end_torque=isinstance(b, Clamp) and b.torque is not None,
+        **interior_points(scene, int(N), length_mode))
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
                          f"({structure.start}/{structure.end}, clamp forms "
                          f"{structure.start_form}/{structure.end_form}), got {N}")
     return structure
+
+
+def span_counts(fractions: list, N: int) -> list:
+    """Edges per span for spans of the given length ``fractions`` (summing to 1): each at
+    least 1, the rest by largest remainder, so the N-edge mesh has a node at every
+    interior point and is equal within each span (a uniform mesh when the points fall
+    on its nodes)."""
+    if N < len(fractions):
+        raise ValueError(f"N = {N} edges cannot put a node at each of the {len(fractions) - 1} interior "
+                         f"points (loads and supports); use N >= {len(fractions)}")
+    exact = np.asarray(fractions) * N
+    counts = np.maximum(1, np.floor(exact + 1e-9).astype(int))
+    while counts.sum() > N:
+        counts[np.argmax(counts - exact)] -= 1
+    while counts.sum() < N:
+        counts[np.argmax(exact - counts)] += 1
+    return [int(c) for c in counts]
+
+
+def interior_points(scene: Scene, N: int, length_mode: str) -> dict:
+    """The Structure fields of a scene's point loads and supports: the spans, and the
+    node of each point."""
+    points = [q.at for q in scene.point_loads] + [k.at for k in scene.supports]
+    if not points:
+        return {}
+    if length_mode != "equal":
+        raise ValueError("PointLoad and PointSupport need length_mode='equal' (nodes at fixed arc lengths)")
+    L = scene.rod.length
+    breaks = sorted(set(points))
+    fr = np.diff([0.0] + [b / L for b in breaks] + [1.0])
+    counts = span_counts(list(fr), N)
+    node_of = dict(zip(breaks, np.cumsum(counts)[:-1].tolist()))
+    return {"spans": tuple((float(f), c) for f, c in zip(fr, counts)),
+            "point_loads": tuple(int(node_of[q.at]) for q in scene.point_loads),
+            "point_supports": tuple((int(node_of[k.at]), k.slide is not None) for k in scene.supports)}
 
 
 def _natural_in(scene: Scene, model: str) -> bool:
