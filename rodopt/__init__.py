@@ -12,11 +12,12 @@ from .nlp.status import STATUSES
 from .problems.compare import Comparison, compare
 from .problems.registry import Problem, problem, problem_names
 from .result import Reaction, Result, Stability, Stats, Verdict
-from .scene import Clamp, Free, Pin, PointLoad, PointSupport, Ring, Rod, Scene, UniformLoad
+from .scene import Clamp, Cylinder, Free, Pin, Plane, PointLoad, PointSupport, Ring, Rod, Scene, Sphere, UniformLoad
 from .solve import solve
 
 __all__ = [
     "Rod", "Scene", "Ring", "Clamp", "Pin", "Free", "UniformLoad", "PointLoad", "PointSupport",
+    "Plane", "Cylinder", "Sphere",
     "solve", "Result", "Reaction", "Stats", "Stability", "Verdict", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
     "problem", "problem_names", "Problem", "compare", "Comparison",

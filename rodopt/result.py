@@ -142,6 +142,32 @@ class Stability:
 
 
 @dataclass(frozen=True)
+class Contact:
+    """Contact with the scene's obstacles at an equilibrium.
+
+    Attributes
+    ----------
+    forces : (N+1, 3) array
+        Force each node receives from the obstacles (sum over them), in force units;
+        from IPOPT's multipliers of the non-penetration rows.
+    gaps : (K, N+1) array
+        Clearance of each node from each obstacle (distance to its surface minus the
+        rod radius), in length units; NaN for nodes a support holds.
+    active : (K, N+1) bool array
+        Where the clearance is zero to the solver's accuracy (the contact set).
+    """
+
+    forces: np.ndarray
+    gaps: np.ndarray
+    active: np.ndarray
+
+    @property
+    def total(self) -> np.ndarray:
+        """Resultant contact force, (3,)."""
+        return self.forces.sum(axis=0)
+
+
+@dataclass(frozen=True)
 class Solution:
     """The NLP point behind a result, nondimensional: what a warm start, the stability
     analysis and continuation need.
@@ -200,6 +226,8 @@ class Result:
         Continuous tangent angles (planar model), radians.
     solution : Solution or None
         The NLP point (for warm starts and the analyses); None if there is none.
+    contact : Contact or None
+        Contact forces, gaps and the contact set, for a scene with obstacles.
     stability : Stability
         Stability verdict, computed on first access (by the callable the solver handed
         over) and cached.
@@ -219,6 +247,7 @@ class Result:
     N: int
     tangent_angles: Optional[np.ndarray] = None
     solution: Optional[Solution] = field(default=None, repr=False)
+    contact: Optional[Contact] = field(default=None, repr=False)
     analyse: Optional[Callable[[Solution], Stability]] = field(default=None, repr=False, compare=False)
 
     @cached_property

@@ -17,7 +17,7 @@ import numpy as np
 
 from rodopt.discrete.geometry import perpendicular
 
-from .validate import choice, finite_scalar, vector3
+from .validate import choice, finite_scalar, flag, vector3
 
 Vec3 = Tuple[float, float, float]
 
@@ -88,6 +88,9 @@ class Rod:
         length (e.g. ``np.interp`` of values per edge).
     natural_twist : float or callable
         ``τ̂`` in rad/length, constant or a callable ``s -> (len(s),)``.
+    radius : float, optional
+        The rod's thickness (radius of its section), in length units: used only by
+        contact (``Scene.obstacles``), which needs it.
     """
 
     length: float = 1.0
@@ -95,9 +98,12 @@ class Rod:
     twisting: float = 1.0
     natural_curvature: Union[Tuple[float, float], Callable] = (0.0, 0.0)
     natural_twist: Union[float, Callable] = 0.0
+    radius: Optional[float] = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.radius is not None:
+            set_(self, "radius", finite_scalar("Rod.radius", self.radius, positive=True))
         set_(self, "length", finite_scalar("Rod.length", self.length, positive=True))
         b = self.bending
         if isinstance(b, (tuple, list, np.ndarray)):
@@ -377,6 +383,92 @@ class PointSupport:
         object.__setattr__(self, "slide", _slide("PointSupport.slide", self.slide))
 
 
+@dataclass(frozen=True)
+class Plane:
+    """A rigid, frictionless half-space: the rod stays on the side ``normal`` points to
+    (a floor, a wall).
+
+    Parameters
+    ----------
+    point : (3,) float
+        A point of the plane, in length units.
+    normal : (3,) float
+        Its normal, pointing into the free side.
+    """
+
+    point: Vec3 = (0.0, 0.0, 0.0)
+    normal: Vec3 = (0.0, 1.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", vector3("Plane.point", self.point))
+        object.__setattr__(self, "normal", vector3("Plane.normal", self.normal, unit=True))
+
+    def clearance(self, X: np.ndarray, a: float) -> np.ndarray:
+        """Signed clearance (n,) of points ``X`` (n, 3) for a rod of radius ``a``: > 0 free."""
+        return (np.asarray(X) - np.asarray(self.point)) @ np.asarray(self.normal) - a
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A rigid, frictionless infinite cylinder: a tube the rod is inside
+    (``inside=True``) or a post it goes around.
+
+    Parameters
+    ----------
+    point : (3,) float
+        A point of the axis, in length units.
+    axis : (3,) float
+        Its direction.
+    radius : float
+        In length units.
+    inside : bool
+        Whether the rod is inside the tube.
+    """
+
+    point: Vec3 = (0.0, 0.0, 0.0)
+    axis: Vec3 = (0.0, 0.0, 1.0)
+    radius: float = 1.0
+    inside: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", vector3("Cylinder.point", self.point))
+        object.__setattr__(self, "axis", vector3("Cylinder.axis", self.axis, unit=True))
+        object.__setattr__(self, "radius", finite_scalar("Cylinder.radius", self.radius, positive=True))
+        object.__setattr__(self, "inside", flag("Cylinder.inside", self.inside))
+
+    def clearance(self, X: np.ndarray, a: float) -> np.ndarray:
+        v = np.asarray(X) - np.asarray(self.point)
+        ax = np.asarray(self.axis)
+        d = np.linalg.norm(v - (v @ ax)[..., None] * ax, axis=-1)
+        return (self.radius - a - d) if self.inside else (d - self.radius - a)
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A rigid, frictionless sphere: the rod inside (``inside=True``) or outside it.
+
+    Parameters
+    ----------
+    center : (3,) float
+    radius : float
+    inside : bool
+    """
+
+    center: Vec3 = (0.0, 0.0, 0.0)
+    radius: float = 1.0
+    inside: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", vector3("Sphere.center", self.center))
+        object.__setattr__(self, "radius", finite_scalar("Sphere.radius", self.radius, positive=True))
+        object.__setattr__(self, "inside", flag("Sphere.inside", self.inside))
+
+    def clearance(self, X: np.ndarray, a: float) -> np.ndarray:
+        d = np.linalg.norm(np.asarray(X) - np.asarray(self.center), axis=-1)
+        return (self.radius - a - d) if self.inside else (d - self.radius - a)
+
+
+Obstacle = Union[Plane, Cylinder, Sphere]
 Support = Union[Clamp, Pin, Free]
 
 
@@ -417,6 +509,10 @@ class Scene:
         Distributed loads and forces at interior points.
     supports : tuple of PointSupport
         Interior supports (pins or guides at an arc length).
+    obstacles : tuple of Plane, Cylinder, Sphere
+        Rigid, frictionless obstacles; the rod (``Rod.radius`` thick) does not
+        penetrate them (inequality constraints on its nodes; see
+        ``rodopt.nlp.build.contact_constraints``).
     """
 
     rod: Rod
@@ -424,6 +520,7 @@ class Scene:
     end: Support = field(default_factory=Free)
     loads: Tuple[Union[UniformLoad, PointLoad], ...] = ()
     supports: Tuple[PointSupport, ...] = ()
+    obstacles: Tuple[Obstacle, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.rod, Rod):
@@ -444,6 +541,22 @@ class Scene:
             if not isinstance(k, PointSupport):
                 raise ValueError(f"Scene.supports must contain rodopt.PointSupport, got {type(k).__name__}")
         object.__setattr__(self, "supports", sup)
+        obs = tuple(self.obstacles) if isinstance(self.obstacles, (list, tuple)) else (self.obstacles,)
+        for o in obs:
+            if not isinstance(o, (Plane, Cylinder, Sphere)):
+                raise ValueError("Scene.obstacles must contain rodopt.Plane, Cylinder or Sphere, "
+                                 f"got {type(o).__name__}")
+        object.__setattr__(self, "obstacles", obs)
+        if obs and self.rod.radius is None:
+            raise ValueError("Scene.obstacles need the rod's thickness: give Rod(..., radius=a)")
+        for o in obs:
+            for name, s in (("start", self.start), ("end", self.end)):
+                if isinstance(s, Free) or s.slide is not None:
+                    continue
+                gap = float(o.clearance(np.asarray(s.position), self.rod.radius))
+                if gap < 0:
+                    raise ValueError(f"infeasible scene: Scene.{name} at {s.position} lies inside the obstacle "
+                                     f"{type(o).__name__} (clearance {gap:.3g} for Rod.radius {self.rod.radius:g})")
         L = self.rod.length
         for kind, items in (("PointLoad", self.point_loads), ("PointSupport", sup)):
             for k in items:
@@ -501,7 +614,11 @@ class Scene:
 
         def move(s):
             return s if isinstance(s, Free) else replace(s, position=tuple(np.asarray(s.position) + d))
-        return Scene(self.rod, move(self.start), move(self.end), self.loads, tuple(map(move, self.supports)))
+        def move_obstacle(o):
+            key = "center" if isinstance(o, Sphere) else "point"
+            return replace(o, **{key: tuple(np.asarray(getattr(o, key)) + d)})
+        return Scene(self.rod, move(self.start), move(self.end), self.loads, tuple(map(move, self.supports)),
+                     tuple(map(move_obstacle, self.obstacles)))
 
     def _check_supports(self) -> None:
         a, b, L = self.start, self.end, self.rod.length

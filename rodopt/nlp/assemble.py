@@ -15,8 +15,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from rodopt.discrete.geometry import bishop_frames, transport
-from rodopt.result import Reaction, Result, Solution, Stability, Stats, Verdict
-from rodopt.scene import Clamp, Free, Ring, Scene
+from rodopt.result import Contact, Reaction, Result, Solution, Stability, Stats, Verdict
+from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 
 from . import stability as stab
 from .build import RodNLP
@@ -215,12 +215,53 @@ def level_shape(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, x0: np.
     return LevelShape(X, frames_of(scene, st, es, X), theta, es)
 
 
+def contact_of(scene, st: Structure, nlp, X: np.ndarray, g: np.ndarray, lam_g: np.ndarray, B: float,
+               L: float) -> Optional[Contact]:
+    """Contact forces (from the multipliers of the clearance rows: −λ times the unit
+    normal, in B/L² force units), gaps and the contact set of nodes ``X`` (physical)."""
+    rows = getattr(nlp, "contact_rows", None)
+    if not st.contact or rows is None:
+        return None
+    from .build import contact_nodes
+    nodes = np.asarray(contact_nodes(st))
+    K, n = len(st.contact), len(nodes)
+    lam = lam_g[rows].reshape(K, n)
+    gap_rows = g[rows].reshape(K, n)
+    a = scene.rod.radius
+    forces = np.zeros((st.N + 1, 3))
+    gaps = np.full((K, st.N + 1), np.nan)
+    active = np.zeros((K, st.N + 1), dtype=bool)
+    for k, o in enumerate(scene.obstacles):
+        P = X[nodes]
+        gaps[k, nodes] = o.clearance(P, a)
+        active[k, nodes] = gap_rows[k] < ACTIVE_GAP
+        forces[nodes] += (-lam[k] * (B / L**2))[:, None] * clearance_gradient(o, P, a)
+    return Contact(forces=forces, gaps=gaps, active=active)
+
+
+#: a clearance row below this (units of L) is in contact
+ACTIVE_GAP = 1e-8
+
+
+def clearance_gradient(o, P: np.ndarray, a: float) -> np.ndarray:
+    """∇ of the NLP's clearance rows (``rodopt.nlp.build._clearance``) at points ``P``
+    (n, 3): the unit normal along which obstacle ``o`` pushes, exactly at contact."""
+    if isinstance(o, Plane):
+        return np.tile(np.asarray(o.normal), (len(P), 1))
+    c = np.asarray(o.point if isinstance(o, Cylinder) else o.center)
+    v = P - c
+    if isinstance(o, Cylinder):
+        ax = np.asarray(o.axis)
+        v = v - np.outer(v @ ax, ax)
+    return -v / (o.radius - a) if o.inside else v / (o.radius + a)
+
+
 def analyse_solution(sol: Solution) -> Stability:
     """The stability analysis of a solved point (handed to its Result): in its own model,
     or — for a planar solution of an anisotropic or naturally curved rod — against every
     perturbation, in and out of the plane (``analyse_lateral``)."""
     st, scene = sol.structure, sol.scene
-    if (st.model == "planar" and scene is not None and not isinstance(scene, Ring)
+    if (st.model == "planar" and scene is not None and not isinstance(scene, Ring) and not st.contact
             and not st.end_moment and not (scene.rod.isotropic and scene.rod.straight)):
         return analyse_lateral(sol)
     return stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
@@ -288,16 +329,17 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
         X, frames, theta = shape.X, shape.frames, shape.theta
         reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L, shape.state.spin)
         E_b, E_t, W = post.bending, post.twist, post.work
+        contact = contact_of(scene, st, nlp, X, post.g, lam_g, B, L)
     else:
         E_b = E_t = W = math.nan
         X = np.full((N + 1, 3), np.nan)
         frames = np.full((N, 3, 3), np.nan)
-        reactions, theta = {}, None
+        reactions, theta, contact = {}, None, None
     stats = make_stats(st, nlp, status, ipstats, timing, viol)
     scale = B / L
     return Result(success=status.success, status=status.name,
                   message=(message + ": " if message else "") + status.message,
                   positions=X, frames=frames, energy=scale * (E_b + E_t - W),
                   bending_energy=scale * E_b, twist_energy=scale * E_t, reactions=reactions,
-                  stats=stats, scene=scene, N=N, tangent_angles=theta,
+                  stats=stats, scene=scene, N=N, tangent_angles=theta, contact=contact,
                   solution=Solution(st, x, p, lam_g, nlp, scene), analyse=analyse)

@@ -31,7 +31,7 @@ from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
 from .ipopt import bounds_dm, solver_options
-from .parameters import FIXED_SIZE, natural_size, param_slices, point_size
+from .parameters import FIXED_SIZE, OBSTACLE_SIZE, natural_size, param_slices, point_size, shared_size
 from .state import EdgeState
 from .structure import Structure
 
@@ -125,6 +125,8 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
     for k, (_, slides) in enumerate(st.point_supports):
         if slides:
             rows.append((f"sigma_p{k}", 1, -inf, inf))
+    if st.contact:  # node positions as variables: contact rows stay local (banded)
+        rows.append(("node", st.dim * N, -inf, inf))
     slices, k = {}, 0
     for name, n, _, _ in rows:
         slices[name] = slice(k, k + n)
@@ -351,6 +353,62 @@ def node_position(dim: int, x0, dirs: Directions, r, j: int):
     return x0 + ca.sum2(ca.repmat(r[:, :j], dim, 1) * dirs.T[:dim, :j])
 
 
+def _clearance(kind: str, Y, q, d, R, a):
+    """Clearance of the points ``Y`` (3 × n) from an obstacle, (1 × n), ≈ the distance to
+    its surface minus the rod radius ``a`` (squared forms, divided by twice the radius
+    they compare with, so the gradient is the unit normal at contact and the multiplier
+    is the force): smooth everywhere, also on a cylinder's axis or a sphere's centre."""
+    n = Y.shape[1]
+    v = Y - ca.repmat(q, 1, n)
+    if kind == "plane":
+        return ca.mtimes(d.T, v) - a
+    if kind.startswith("cylinder"):
+        v = v - ca.mtimes(d, ca.mtimes(d.T, v))
+    rr = ca.sum1(v * v)
+    if kind.endswith("_out"):
+        return (rr - (R + a) ** 2) / (2.0 * (R + a))
+    return ((R - a) ** 2 - rr) / (2.0 * (R - a))
+
+
+def contact_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, rows: _Rows) -> Optional[slice]:
+    """Non-penetration of the obstacles by the nodes, ``clearance ≥ 0`` (inequality rows);
+    the node positions are variables tied by ``y_i = y_{i−1} + r_i t_i``.  Nodes suffice:
+    the segment between two admissible nodes stays admissible for a half-space and for
+    the inside of a tube or a sphere (convex regions), and cuts into a post or a sphere
+    from outside by at most h²/(8R) — the order of the discretisation.  Nodes held by a
+    support (a clamp or pin that does not slide) carry no row: the scene checked them.
+    Returns the contact rows, obstacle-major (obstacle k, node j at ``k·len(nodes) + i``
+    for the i-th of ``contact_nodes(st)``), None without obstacles."""
+    if not st.contact:
+        return None
+    dim, N = st.dim, st.N
+    Y = ca.reshape(V["node"], dim, N)  # nodes 1..N
+    prev = ca.horzcat(x0, Y[:, :-1])
+    rows.add(ca.vec(Y - prev - ca.repmat(r, dim, 1) * dirs.T[:dim, :]), dim * N)
+    nodes = ca.horzcat(x0, Y)[:, list(contact_nodes(st))]
+    if dim == 2:
+        nodes = ca.vertcat(nodes, 0.0 * nodes[0, :])
+    a = P["radius"]
+    base = FIXED_SIZE + point_size(st)
+    c0 = len(rows)
+    for k, kind in enumerate(st.contact):
+        o = P.vector(base + OBSTACLE_SIZE * k, OBSTACLE_SIZE)
+        g = _clearance(kind, nodes, o[0:3], o[3:6], o[6], a)
+        rows.add(g.T, nodes.shape[1], lb=0.0, ub=np.inf)
+    return slice(c0, len(rows))
+
+
+def contact_nodes(st: Structure) -> tuple:
+    """The nodes that carry contact rows: all but those a support holds in place."""
+    held = set()
+    if st.start in ("clamp", "pin") and not st.start_slide:
+        held.add(0)
+    if st.end in ("clamp", "pin") and not st.end_slide:
+        held.add(st.N)
+    held |= {j for j, slides in st.point_supports if not slides}
+    return tuple(j for j in range(st.N + 1) if j not in held)
+
+
 def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
     """Per-edge unit tangents (and orthonormal directors); returns their rows (removed
     analytically by ``rodopt.nlp.stability``)."""
@@ -423,13 +481,13 @@ class RodNLP:
                  p: Optional[ca.MX] = None, natural_offset: Optional[int] = None) -> None:
         self.st = st
         S = ca.MX if graph == "mx" else ca.SX
-        self.p = p = S.sym("p", FIXED_SIZE + point_size(st) + natural_size(st)) if p is None else p
+        self.p = p = S.sym("p", shared_size(st) + natural_size(st)) if p is None else p
         P = _Slices(p, param_slices())  # the named parameters, sliced on first use
         # the natural shape at the nodes, (N+1) × 3 (κ̂2, κ̂3, τ̂), after the fixed block
         # (or at ``natural_offset`` in a stack of levels)
         K = None
         if st.natural:
-            off = FIXED_SIZE + point_size(st) if natural_offset is None else natural_offset
+            off = shared_size(st) if natural_offset is None else natural_offset
             K = ca.reshape(p[off:off + natural_size(st)], st.N + 1, 3)
         self.slices, self.lbx, self.ubx = variable_layout(st)
         self.x = S.sym("x", int(self.lbx.size))
@@ -446,6 +504,7 @@ class RodNLP:
         W = load_work(st, V, P, dirs, r, x0, xN, rows)
         self.unit_rows = unit_constraints(st, dirs, rows)
         extra = support_constraints(st, V, P, dirs, r, ratio, x0, xN, rows)
+        self.contact_rows = contact_constraints(st, V, P, dirs, r, x0, rows)
         self.f = f = E_bend + E_twist - W + extra
 
         self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)
@@ -536,6 +595,8 @@ def pack(nlp, s: EdgeState) -> np.ndarray:
         x[sl["x0"]] = s.x0[: st.dim]
     if "theta_end" in sl:
         x[sl["theta_end"]] = s.theta[-1]
+    if "node" in sl:
+        x[sl["node"]] = s.positions[1:, : st.dim].reshape(-1)
     for k, tag in enumerate("se"):
         if f"spin_{tag}" in sl:
             x[sl[f"spin_{tag}"]] = 0.0 if s.spin is None else s.spin[k]

@@ -13,12 +13,12 @@ import math
 
 import numpy as np
 
-from rodopt.scene import Clamp, Free, Ring, Scene
+from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 
 from .structure import Structure, planar_axis
 
 PARAM_SIZES = {"twist_ratio": 1, "bend_ratio": 1, "moment_e": 1, "load": 3, "gauge": 3,
-               "torque_s": 1, "torque_e": 1,
+               "torque_s": 1, "torque_e": 1, "radius": 1,
                **{f"{k}_{t}": n for t in "se" for k, n in
                   (("pos", 3), ("slide", 3), ("force", 3), ("tan", 3), ("nor", 3), ("angle", 1))}}
 PARAM_ORDER = tuple(sorted(PARAM_SIZES))
@@ -55,6 +55,35 @@ def point_block(scene, B: float) -> np.ndarray:
     for k in scene.supports:
         parts += [np.asarray(k.position) / L, np.zeros(3) if k.slide is None else np.asarray(k.slide)]
     return np.concatenate(parts) if parts else np.zeros(0)
+
+
+#: numbers per obstacle: a point (3), a direction (3), a radius (1)
+OBSTACLE_SIZE = 7
+
+
+def obstacle_size(st: Structure) -> int:
+    return OBSTACLE_SIZE * len(st.contact)
+
+
+def obstacle_block(scene) -> np.ndarray:
+    """Each obstacle's point / 3 numbers of direction / radius, nondimensional (/ L)."""
+    if isinstance(scene, Ring) or not scene.obstacles:
+        return np.zeros(0)
+    L = scene.rod.length
+    out = []
+    for o in scene.obstacles:
+        if isinstance(o, Plane):
+            out.append(np.concatenate([np.asarray(o.point) / L, o.normal, [0.0]]))
+        elif isinstance(o, Cylinder):
+            out.append(np.concatenate([np.asarray(o.point) / L, o.axis, [o.radius / L]]))
+        else:
+            out.append(np.concatenate([np.asarray(o.center) / L, np.zeros(3), [o.radius / L]]))
+    return np.concatenate(out)
+
+
+def shared_size(st: Structure) -> int:
+    """The blocks that Richardson levels share: fixed, interior points, obstacles."""
+    return FIXED_SIZE + point_size(st) + obstacle_size(st)
 
 
 def natural_size(st: Structure) -> int:
@@ -118,6 +147,7 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
     q = sum((np.asarray(load.force_per_length) for load in scene.uniform_loads), z3)
     p["load"] = np.asarray(q) * qs
     p["gauge"] = z3
+    p["radius"] = np.array([(scene.rod.radius or 0.0) / L])
     return p
 
 
@@ -205,7 +235,7 @@ def scene_parameters(scene, st: Structure) -> np.ndarray:
     B = bending_scale(scene, st.model)
     fixed = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
                                else scaled_parameters(scene, B))
-    p = np.concatenate([fixed, point_block(scene, B), natural_block(scene, st)])
+    p = np.concatenate([fixed, point_block(scene, B), obstacle_block(scene), natural_block(scene, st)])
     check_scene_numbers(scene, st, p)
     return p
 

@@ -18,6 +18,8 @@ variation and do not drift with N.  Small problems are solved densely.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -82,21 +84,38 @@ def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=(n, col))
 
 
-def _active_rows(nlp, x: np.ndarray, p: np.ndarray, J: sp.csr_matrix) -> sp.csr_matrix:
+#: an inequality within this of its bound is active (nondimensional, units of L)
+ACTIVE_TOL = 1e-8
+#: an active inequality whose multiplier is below this fraction of the largest is weakly
+#: active: zero force at zero gap, where the verdict may depend on the side
+WEAK_FRACTION = 1e-6
+
+
+def _active_rows(nlp, x: np.ndarray, p: np.ndarray, J: sp.csr_matrix, lam_g: np.ndarray,
+                 weak: bool) -> tuple[sp.csr_matrix, int]:
     """Rows of the active constraints other than the unit-vector ones: equalities,
-    active inequalities and active bounds."""
+    strongly active inequalities (and the weakly active ones if ``weak``) and active
+    bounds; and how many inequalities are weakly active."""
     eq = np.isclose(nlp.lbg, nlp.ubg)
     active = eq.copy()
+    n_weak = 0
     if (~eq).any():
         g = nlp.constraint_values(x, p)
-        active |= (np.abs(g - nlp.lbg) < 1e-8) | (np.abs(g - nlp.ubg) < 1e-8)
+        near = ~eq & ((np.abs(g - nlp.lbg) < ACTIVE_TOL) | (np.abs(g - nlp.ubg) < ACTIVE_TOL))
+        lam = np.abs(lam_g)
+        scale = float(np.max(lam[near], initial=0.0))
+        weakly = near & (lam <= WEAK_FRACTION * scale + 1e-14)
+        n_weak = int(weakly.sum())
+        active |= near & ~weakly
+        if weak:
+            active |= weakly
     active[nlp.unit_rows] = False
     rows = [J[np.flatnonzero(active)]]
     bnd = np.flatnonzero((np.abs(x - nlp.lbx) < 1e-8) | (np.abs(x - nlp.ubx) < 1e-8))
     if bnd.size:
         rows.append(sp.csr_matrix((np.ones(bnd.size), (np.arange(bnd.size), bnd)),
                                   shape=(bnd.size, len(x))))
-    return sp.vstack(rows).tocsr()
+    return sp.vstack(rows).tocsr(), n_weak
 
 
 def _modes(nlp, p, x, vecs: np.ndarray) -> np.ndarray:
@@ -152,7 +171,23 @@ def analyse(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, k: int = 4,
     Z = _local_basis(nlp, x)
     h = 1.0 / nlp.st.N
     H1 = (Z.T @ (0.5 * (H + H.T)) @ Z).tocsc() / h
-    A1 = (_active_rows(nlp, x, p, J) @ Z).tocsr()
+    A, n_weak = _active_rows(nlp, x, p, J, lam_g, weak=False)
+    free = _verdict(nlp, x, p, H1, (A @ Z).tocsr(), Z, k, tol)
+    if not n_weak:
+        return free
+    # weakly active contacts (zero force at zero gap): the second-order conditions on
+    # both sides — moving off (dropped) and staying on (held) — must agree
+    A, _ = _active_rows(nlp, x, p, J, lam_g, weak=True)
+    held = _verdict(nlp, x, p, H1, (A @ Z).tocsr(), Z, k, tol)
+    if held.verdict is free.verdict:
+        return free
+    return replace(free, verdict=Verdict.UNKNOWN,
+                   reason=f"not decided: {n_weak} weakly active contact(s) (zero force at zero gap) — "
+                          f"{free.verdict} if they may open, {held.verdict} if they stay closed")
+
+
+def _verdict(nlp, x, p, H1, A1, Z, k: int, tol: float) -> Stability:
+    """The verdict and eigenvalues of the reduced Hessian ``H1`` on null(``A1``)."""
     n1, m1 = H1.shape[0], A1.shape[0]
     if n1 - m1 <= DENSE_LIMIT:
         Ad = A1.toarray()

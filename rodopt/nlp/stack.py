@@ -7,7 +7,7 @@ import numpy as np
 
 from .build import PostValues, RodNLP
 from .ipopt import bounds_dm, solver_options
-from .parameters import FIXED_SIZE, natural_size, point_size
+from .parameters import natural_size, shared_size
 
 
 def stack_layout(stack, levels: list) -> None:
@@ -56,7 +56,7 @@ class StackedNLP:
 
     def __init__(self, structures: list, ipopt: dict) -> None:
         sizes = [natural_size(st) for st in structures]
-        shared = FIXED_SIZE + point_size(structures[0])
+        shared = shared_size(structures[0])
         p = ca.MX.sym("p", shared + sum(sizes))
         # one shared p: the fixed and interior-points blocks, then each level's natural shape
         offsets = shared + np.cumsum([0] + sizes[:-1])

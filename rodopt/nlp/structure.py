@@ -26,7 +26,7 @@ from typing import Literal, Optional, get_args
 import numpy as np
 
 from rodopt.discrete.energy import VARIANTS
-from rodopt.scene import NATURAL_SAMPLES, Clamp, Free, Pin, Ring, Scene
+from rodopt.scene import NATURAL_SAMPLES, Clamp, Cylinder, Free, Pin, Plane, Ring, Scene
 from rodopt.validate import choice, finite_scalar
 
 Model = Literal["planar", "spatial", "framed"]
@@ -67,6 +67,25 @@ def _in_plane_component_zero(rod, axis: int) -> bool:
     k = rod.natural_at(np.linspace(0.0, rod.length, NATURAL_SAMPLES))
     other = k[1] if axis == 2 else k[0]
     return bool(np.all(other == 0.0) and np.all(k[2] == 0.0))
+
+
+def _planar_obstacle(o) -> bool:
+    """Whether an obstacle is symmetric about the xy-plane (so a planar rod's contact
+    with it is planar): a plane with an in-plane normal, a cylinder whose axis lies in the
+    plane or is normal to it, a sphere centred in it."""
+    if isinstance(o, Plane):
+        return _in_plane(o.normal)
+    if isinstance(o, Cylinder):
+        return (_in_plane(o.axis) and _in_plane(o.point)) or abs(abs(o.axis[2]) - 1.0) < 1e-12
+    return _in_plane(o.center)
+
+
+def contact_kind(o) -> str:
+    """The structural kind of an obstacle (its numbers are NLP parameters)."""
+    if isinstance(o, Plane):
+        return "plane"
+    side = "in" if o.inside else "out"
+    return f"{'cylinder' if isinstance(o, Cylinder) else 'sphere'}_{side}"
 
 
 def planar_axis(scene: Scene) -> Optional[tuple[int, float]]:
@@ -112,7 +131,7 @@ def classify(scene: Scene) -> str:
         vectors.append(k.position)
         if k.slide is not None:
             vectors.append(k.slide)
-    planar = all(_in_plane(np.asarray(v)) for v in vectors)
+    planar = all(_in_plane(np.asarray(v)) for v in vectors) and all(map(_planar_obstacle, scene.obstacles))
     clamps = [s for s in (scene.start, scene.end) if isinstance(s, Clamp)]
     rod = scene.rod
     simple = rod.isotropic and rod.straight
@@ -166,6 +185,7 @@ class Structure:
     spans: tuple = ()  # (fraction of L, edges) per span between interior points; () = uniform
     point_loads: tuple = ()  # node index of each PointLoad
     point_supports: tuple = ()  # (node index, slides) of each PointSupport
+    contact: tuple = ()  # kind of each obstacle: plane | cylinder_out | cylinder_in | sphere_out | sphere_in
 
     def refined(self, factor: int) -> "Structure":
         """The same structure with every span's edges multiplied by ``factor`` (the
@@ -273,6 +293,7 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic,
         start_torque=isinstance(a, Clamp) and a.torque is not None,
         end_torque=isinstance(b, Clamp) and b.torque is not None,
+        contact=tuple(contact_kind(o) for o in scene.obstacles),
         **interior_points(scene, int(N), length_mode))
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
