@@ -25,6 +25,7 @@ from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MODELS
 from rodopt.report.export import FORMATS as EXPORT_FORMATS
 from rodopt.report.figure import FORMATS as FIGURE_FORMATS
+from rodopt.solve import SEEK_MODES
 
 DEFAULT_PROBLEM = "cantilever-tip-load"
 
@@ -84,7 +85,7 @@ def _parse_sets(items: Optional[list]) -> dict:
 
 def _solve_options(args) -> dict:
     opts = {}
-    for k in ("length_mode", "variant", "clamp", "model", "richardson"):
+    for k in ("length_mode", "variant", "clamp", "model", "richardson", "seek"):
         v = getattr(args, k, None)
         if v is not None:
             opts[k] = v
@@ -104,9 +105,12 @@ def result_record(res, cmp=None) -> dict:
            "iterations": res.stats.iterations, "build_seconds": res.stats.build_seconds,
            "solve_seconds": res.stats.solve_seconds, "model": res.stats.model,
            "variables": res.stats.variables, "constraints": res.stats.constraints}
-    for k in ("richardson", "compiled"):  # error estimates; compiled or loaded (jit)
+    for k in ("richardson", "compiled", "seek"):  # error estimates; compiled or loaded (jit); escapes
         if k in res.stats.extra:
             rec[k] = res.stats.extra[k]
+    if res.contact is not None:
+        rec["contact"] = {"total_force": res.contact.total.tolist(),
+                          "nodes_in_contact": [int(j) for j in np.flatnonzero(res.contact.active.any(axis=0))]}
     if cmp is not None:
         rec["errors"] = cmp.as_dict()
     return rec
@@ -164,6 +168,10 @@ def cmd_solve(args) -> int:
     for name, r in res.reactions.items():
         print(f"  reaction   {name}: force {np.array2string(r.force, precision=6)}, "
               f"moment {np.array2string(r.moment, precision=6)}")
+    if res.contact is not None:
+        n_on = int(res.contact.active.any(axis=0).sum())
+        print(f"  contact    {n_on} node(s) in contact, total force "
+              f"{np.array2string(res.contact.total, precision=6)}")
     if cmp is not None:
         print(f"  vs reference: energy {cmp.energy_error:.3e}, shape (max over nodes) "
               f"{cmp.shape_error:.3e}, tip {cmp.tip_error:.3e}")
@@ -322,6 +330,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="also solve at 2N (3: and 4N) in one IPOPT call and extrapolate")
     p.add_argument("--jit", action="store_true",
                    help="use the NLP compiled to C, cached on disk (compiles once per structure)")
+    p.add_argument("--seek", choices=SEEK_MODES,
+                   help="stable: if the equilibrium found is unstable, step along its negative mode "
+                        "and solve again until it is stable")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -151,7 +151,8 @@ class Rod:
     @classmethod
     def circular(cls, length: float, radius: float, youngs_modulus: float,
                  poisson_ratio: float = 0.3) -> "Rod":
-        """A solid circular wire: ``B = E π r⁴/4``, ``C = G π r⁴/2`` with ``G = E/(2(1+ν))``.
+        """A solid circular wire: ``B = E π r⁴/4``, ``C = G π r⁴/2`` with ``G = E/(2(1+ν))``,
+        and thickness ``radius = r`` (for contact).
 
         Parameters
         ----------
@@ -173,7 +174,7 @@ class Rod:
         except OverflowError:
             raise ValueError(f"Rod.circular: E·πr⁴/4 overflows for radius={r!r}, "
                              f"youngs_modulus={e!r}; use consistent smaller units") from None
-        return cls(length=length, bending=B, twisting=C)
+        return cls(length=length, bending=B, twisting=C, radius=r)
 
 
 def _slide(name: str, slide) -> Optional[Vec3]:

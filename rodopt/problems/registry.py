@@ -29,7 +29,7 @@ import math
 import os
 import sys
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Optional
 
@@ -37,7 +37,21 @@ import numpy as np
 
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MAX_EDGES, MODELS, classify, support_kind
-from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene, UniformLoad
+from rodopt.scene import (
+    Clamp,
+    Cylinder,
+    Free,
+    Pin,
+    Plane,
+    PointLoad,
+    PointSupport,
+    Ring,
+    Rod,
+    Scene,
+    Sphere,
+    UniformLoad,
+)
+from rodopt.solve import SEEK_MODES
 from rodopt.validate import choice
 
 from . import _expr
@@ -49,19 +63,26 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 TOP_KEYS = {"description", "notes", "parameters", "derived", "rod", "start", "end", "loads", "ring",
-            "reference", "solve", "regression"}
-ROD_KEYS = {"length", "bending", "twisting", "radius", "youngs_modulus", "poisson_ratio"}
-SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "slide", "force", "form"},
+            "reference", "solve", "regression", "supports", "obstacles"}
+ROD_KEYS = {"length", "bending", "twisting", "radius", "youngs_modulus", "poisson_ratio",
+            "natural_curvature", "natural_twist"}
+#: [[loads]]: type = "uniform" (default) or "point"
+LOAD_KEYS = {"uniform": {"type", "force_per_length"}, "point": {"type", "at", "force"}}
+SUPPORT_POINT_KEYS = {"at", "position", "slide"}
+OBSTACLE_KEYS = {"plane": {"type", "point", "normal"},
+                 "cylinder": {"type", "point", "axis", "radius", "inside"},
+                 "sphere": {"type", "center", "radius", "inside"}}
+SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "slide", "force", "form", "torque"},
                 "pin": {"type", "position", "slide", "force"},
                 "free": {"type", "force", "moment"}}
 RING_KEYS = {"turns", "position", "tangent", "normal"}
-SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter"}
+SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter", "seek"}
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
                    "reaction_cap", "skip_energy_order", "skip_shape_order", "note"}
 STRING_KEYS = {"type", "form"}
 #: the allowed values of the string options of ``[solve]`` (defined by the solver)
 SOLVE_CHOICES = {"length_mode": LENGTH_MODES, "variant": VARIANTS, "clamp": CLAMP_FORMS,
-                 "model": MODELS, "initial": ("default", "reference")}
+                 "model": MODELS, "initial": ("default", "reference"), "seek": SEEK_MODES}
 #: relative tolerance of the reference's L, B, C against the rod's (load time)
 STIFFNESS_RTOL = 1e-9
 #: a reference whose end positions (tangents) differ from the scene's by more than this
@@ -184,13 +205,72 @@ def _support(ev: _Eval, key: str, t) -> Any:
             if not isinstance(v, str):
                 raise ValueError(f"{ev.where(key + '.form')}: expected 'node' or 'edge', got {v!r}")
             kw[k] = v
-        elif k in ("turns", "moment"):
+        elif k in ("turns", "moment", "torque"):
             kw[k] = ev.scalar(f"{key}.{k}", v)
         else:
             kw[k] = ev.vector(f"{key}.{k}", v)
     cls = {"clamp": Clamp, "pin": Pin, "free": Free}[kind]
     try:
         return cls(**kw)
+    except ValueError as exc:
+        raise ValueError(f"{ev.where(key)}: {exc}") from None
+
+
+def _array(path, data: dict, key: str) -> list:
+    t = data.get(key, [])
+    if not isinstance(t, list):
+        raise ValueError(f"{path.name}: {key}: expected an array of tables [[{key}]]")
+    return t
+
+
+def _load(ev: _Eval, key: str, t) -> Any:
+    """A ``[[loads]]`` entry: ``type = "uniform"`` (default, force_per_length) or
+    ``"point"`` (at, force)."""
+    if not isinstance(t, dict):
+        raise ValueError(f"{ev.where(key)}: expected a table")
+    kind = t.get("type", "uniform")
+    if not isinstance(kind, str) or kind not in LOAD_KEYS:
+        raise ValueError(f"{ev.where(key + '.type')}: expected 'uniform' or 'point', got {kind!r}")
+    ev.table(key, t, LOAD_KEYS[kind])
+    try:
+        if kind == "uniform":
+            return UniformLoad(ev.vector(f"{key}.force_per_length", t.get("force_per_length", [0, 0, 0])))
+        return PointLoad(at=ev.scalar(f"{key}.at", t.get("at", 0.0)),
+                         force=ev.vector(f"{key}.force", t.get("force", [0, 0, 0])))
+    except ValueError as exc:
+        raise ValueError(f"{ev.where(key)}: {exc}") from None
+
+
+def _point_support(ev: _Eval, key: str, t) -> PointSupport:
+    ev.table(key, t, SUPPORT_POINT_KEYS)
+    try:
+        return PointSupport(at=ev.scalar(f"{key}.at", t.get("at", 0.0)),
+                            position=ev.vector(f"{key}.position", t.get("position", [0, 0, 0])),
+                            slide=ev.vector(f"{key}.slide", t["slide"]) if "slide" in t else None)
+    except ValueError as exc:
+        raise ValueError(f"{ev.where(key)}: {exc}") from None
+
+
+def _obstacle(ev: _Eval, key: str, t) -> Any:
+    """An ``[[obstacles]]`` entry: type = "plane" | "cylinder" | "sphere"."""
+    if not isinstance(t, dict) or not isinstance(t.get("type"), str) or t["type"] not in OBSTACLE_KEYS:
+        raise ValueError(f"{ev.where(key + '.type')}: expected 'plane', 'cylinder' or 'sphere'")
+    kind = t["type"]
+    ev.table(key, t, OBSTACLE_KEYS[kind])
+    kw = {}
+    for k, v in t.items():
+        if k == "type":
+            continue
+        if k == "inside":
+            if not isinstance(v, bool):
+                raise ValueError(f"{ev.where(key + '.inside')}: expected true or false, got {v!r}")
+            kw[k] = v
+        elif k == "radius":
+            kw[k] = ev.scalar(f"{key}.radius", v)
+        else:
+            kw[k] = ev.vector(f"{key}.{k}", v)
+    try:
+        return {"plane": Plane, "cylinder": Cylinder, "sphere": Sphere}[kind](**kw)
     except ValueError as exc:
         raise ValueError(f"{ev.where(key)}: {exc}") from None
 
@@ -496,10 +576,14 @@ def load_problem(name: str, **overrides) -> Problem:
             raise ValueError(f"{path.name}: derived.{k}: expected a finite number, got {v!r}")
     ev = _Eval(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
-    rod_kw = {k: ev.scalar(f"rod.{k}", v) for k, v in rod_t.items()}
+    rod_kw = {k: (ev.vector(f"rod.{k}", v)[:2] if isinstance(v, list) else ev.scalar(f"rod.{k}", v))
+              for k, v in rod_t.items()}
     try:
-        if "radius" in rod_kw:
+        if "youngs_modulus" in rod_kw:
+            shape = {k: rod_kw.pop(k) for k in ("natural_curvature", "natural_twist") if k in rod_kw}
             rod = Rod.circular(**rod_kw)
+            if shape:
+                rod = replace(rod, **shape)
         else:
             rod = Rod(**rod_kw)
     except (TypeError, ValueError) as exc:
@@ -522,13 +606,13 @@ def load_problem(name: str, **overrides) -> Problem:
         loads_t = data.get("loads", [])
         if not isinstance(loads_t, list):
             raise ValueError(f"{path.name}: loads: expected an array of tables [[loads]]")
-        loads = []
-        for i, t in enumerate(loads_t):
-            ev.table(f"loads[{i}]", t, {"force_per_length"})
-            loads.append(UniformLoad(ev.vector(f"loads[{i}].force_per_length",
-                                               t.get("force_per_length", [0, 0, 0]))))
+        loads = [_load(ev, f"loads[{i}]", t) for i, t in enumerate(loads_t)]
+        supports = [_point_support(ev, f"supports[{i}]", t)
+                    for i, t in enumerate(_array(path, data, "supports"))]
+        obstacles = [_obstacle(ev, f"obstacles[{i}]", t)
+                     for i, t in enumerate(_array(path, data, "obstacles"))]
         try:
-            scene = Scene(rod, start, end, tuple(loads))
+            scene = Scene(rod, start, end, tuple(loads), tuple(supports), tuple(obstacles))
         except ValueError as exc:
             raise ValueError(f"{path.name}: {exc}") from None
         try:
