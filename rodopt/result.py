@@ -155,15 +155,22 @@ class Contact:
         rod radius), in length units; NaN for nodes a support holds.
     active : (K, N+1) bool array
         Where the clearance is zero to the solver's accuracy (the contact set).
+    pairs : (m, 2) int array
+        Self-contact: the node pairs held ≥ 2a apart (the active set's candidates).
+    pair_forces : (m,) array
+        The force each pair's nodes push each other apart with, in force units (equal
+        and opposite on the two nodes: Newton's third law by construction).
     """
 
     forces: np.ndarray
     gaps: np.ndarray
     active: np.ndarray
+    pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=int))
+    pair_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def total(self) -> np.ndarray:
-        """Resultant contact force, (3,)."""
+        """Resultant contact force, (3,) (self-contact adds nothing to it)."""
         return self.forces.sum(axis=0)
 
 

@@ -514,6 +514,9 @@ class Scene:
         Rigid, frictionless obstacles; the rod (``Rod.radius`` thick) does not
         penetrate them (inequality constraints on its nodes; see
         ``rodopt.nlp.build.contact_constraints``).
+    self_contact : bool
+        Non-neighbouring parts of the rod keep a distance ≥ 2·``Rod.radius``
+        (frictionless self-contact; see ``rodopt.nlp.self_contact``).
     """
 
     rod: Rod
@@ -522,6 +525,7 @@ class Scene:
     loads: Tuple[Union[UniformLoad, PointLoad], ...] = ()
     supports: Tuple[PointSupport, ...] = ()
     obstacles: Tuple[Obstacle, ...] = ()
+    self_contact: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.rod, Rod):
@@ -550,6 +554,9 @@ class Scene:
         object.__setattr__(self, "obstacles", obs)
         if obs and self.rod.radius is None:
             raise ValueError("Scene.obstacles need the rod's thickness: give Rod(..., radius=a)")
+        object.__setattr__(self, "self_contact", flag("Scene.self_contact", self.self_contact))
+        if self.self_contact and self.rod.radius is None:
+            raise ValueError("Scene.self_contact needs the rod's thickness: give Rod(..., radius=a)")
         for o in obs:
             for name, s in (("start", self.start), ("end", self.end)):
                 if isinstance(s, Free) or s.slide is not None:
@@ -619,7 +626,7 @@ class Scene:
             key = "center" if isinstance(o, Sphere) else "point"
             return replace(o, **{key: tuple(np.asarray(getattr(o, key)) + d)})
         return Scene(self.rod, move(self.start), move(self.end), self.loads, tuple(map(move, self.supports)),
-                     tuple(map(move_obstacle, self.obstacles)))
+                     tuple(map(move_obstacle, self.obstacles)), self.self_contact)
 
     def _check_supports(self) -> None:
         a, b, L = self.start, self.end, self.rod.length

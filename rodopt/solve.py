@@ -2,6 +2,7 @@
 return one ``Result`` in the scene's physical units."""
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from typing import Optional
@@ -14,6 +15,7 @@ from rodopt.nlp.guess import initial_state, retwist, ring_state
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import solve_levels
+from rodopt.nlp.status import make as make_status
 from rodopt.nlp.structure import structure_of
 
 from .result import Result, Solution
@@ -214,11 +216,21 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
         if isinstance(initial, Solution):
             raise ValueError("initial: a predicted NLP point seeds a single solve, not Richardson levels")
         return solve_levels(scene, sts, stacked_parameters(scene, sts), initial, opts, jit)
+    if isinstance(scene, Scene) and scene.self_contact:
+        return solve_self_contact(scene, st, p, opts, initial, graph, jit)
+    return solve_structure(scene, st, p, opts, initial, graph, jit)
+
+
+def solve_structure(scene, st, p: np.ndarray, opts: dict, initial, graph: str, jit: bool) -> Result:
+    """One IPOPT solve of ``scene`` with the structure ``st`` and checked parameters ``p``."""
     t0 = time.perf_counter()
     nlp, reused = guarded_build(lambda: get_nlp(st, opts, graph, jit))
     build = 0.0 if reused else time.perf_counter() - t0
     sol = initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
-    warm = sol is not None and sol.structure == st
+    # the same variables: the same structure, or one that differs only in its self-contact
+    # pairs (rows, not variables)
+    warm = sol is not None and (sol.structure == st
+                                or replace(sol.structure, self_pairs=()) == replace(st, self_pairs=()))
     if warm:
         x0 = np.clip(sol.x, nlp.lbx, nlp.ubx)
         if st.model == "framed" and sol.scene is not None:
@@ -234,3 +246,59 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     x, lam_g, ipstats, status = run_solver(nlp, x0, p)
     timing = Timing(build, time.perf_counter() - t1, reused, warm)
     return assemble(scene, st, nlp, p, x, lam_g, status, ipstats, timing)
+
+
+#: self-contact candidate pairs are nodes closer than this × 2a (the broad phase's margin)
+PAIR_MARGIN = 1.5
+#: at most this many rounds of the active-set loop
+PAIR_ROUNDS = 8
+
+
+def solve_self_contact(scene: Scene, st, p: np.ndarray, opts: dict, initial, graph: str, jit: bool) -> Result:
+    """Self-contact by an outer active-set loop: solve with the candidate pairs (nodes
+    closer than ``PAIR_MARGIN`` × 2a, from a k-d tree: O(N log N), not all N² pairs), check
+    every pair of the result, add the violated and near ones, and solve again (warm) until
+    no pair is violated.  The rounds and pairs are in ``res.stats.extra["self_contact"]``."""
+    a, L = scene.rod.radius, scene.rod.length
+    if L / st.N > a:
+        raise ValueError(f"self_contact needs edges no longer than the rod's radius (h = L/N = {L / st.N:.3g} > "
+                         f"Rod.radius = {a:.3g}): node distances then resolve contact to O(h²/a); use "
+                         f"N >= {math.ceil(L / a)}")
+    pairs = set(close_pairs(initial_positions(scene, st, initial), st, a, PAIR_MARGIN))
+    rounds, prev = [], initial
+    for _ in range(PAIR_ROUNDS):
+        res = solve_structure(scene, replace(st, self_pairs=tuple(sorted(pairs))), p, opts, prev, graph, jit)
+        new = set(close_pairs(res.positions, st, a, PAIR_MARGIN)) - pairs if res.success else set()
+        rounds.append({"pairs": len(pairs), "status": res.status, "iterations": res.stats.iterations,
+                       "new_pairs": len(new)})
+        if not new:
+            break
+        pairs |= new
+        prev = res
+    violated = [q for q in close_pairs(res.positions, st, a, 1.0 - 1e-7) if q not in pairs] if res.success else []
+    if violated:  # the loop ran out of rounds with pairs still interpenetrating: not an equilibrium
+        status = make_status("not_stationary", f"self-contact unresolved after {PAIR_ROUNDS} rounds: "
+                             f"{len(violated)} node pairs closer than 2a without a constraint")
+        res = replace(res, success=False, status=status.name, message=status.message)
+    res.stats.extra["self_contact"] = {"rounds": rounds, "pairs": len(pairs)}
+    return res
+
+
+def initial_positions(scene, st, initial) -> np.ndarray:
+    """Nodes (N+1, 3) of the start, in length units (for the first broad phase)."""
+    es = initial_state(scene, st.N, initial, nodes=st.node_fractions(), directors=False)
+    return es.positions * scene.rod.length
+
+
+def close_pairs(X: np.ndarray, st, a: float, factor: float) -> list:
+    """Node pairs closer than ``factor`` × 2a whose arc-length distance exceeds π a (closer
+    along the rod, their nearness is bending, not contact: a hairpin of diameter 2a turns
+    through π a), from a k-d tree."""
+    from scipy.spatial import cKDTree
+    s = st.node_fractions() * (np.linalg.norm(np.diff(X, axis=0), axis=1).sum())
+    out = []
+    for i, j in cKDTree(X).query_pairs(factor * 2.0 * a):
+        i, j = min(i, j), max(i, j)
+        if abs(s[j] - s[i]) > math.pi * a + 1e-12:
+            out.append((int(i), int(j)))
+    return out

@@ -219,24 +219,34 @@ def contact_of(scene, st: Structure, nlp, X: np.ndarray, g: np.ndarray, lam_g: n
                L: float) -> Optional[Contact]:
     """Contact forces (from the multipliers of the clearance rows: −λ times the unit
     normal, in B/L² force units), gaps and the contact set of nodes ``X`` (physical)."""
-    rows = getattr(nlp, "contact_rows", None)
-    if not st.contact or rows is None:
+    if not (st.contact or st.self_contact):
         return None
-    from .build import contact_nodes
-    nodes = np.asarray(contact_nodes(st))
-    K, n = len(st.contact), len(nodes)
-    lam = lam_g[rows].reshape(K, n)
-    gap_rows = g[rows].reshape(K, n)
     a = scene.rod.radius
+    K = len(st.contact)
     forces = np.zeros((st.N + 1, 3))
     gaps = np.full((K, st.N + 1), np.nan)
     active = np.zeros((K, st.N + 1), dtype=bool)
-    for k, o in enumerate(scene.obstacles):
-        P = X[nodes]
-        gaps[k, nodes] = o.clearance(P, a)
-        active[k, nodes] = gap_rows[k] < ACTIVE_GAP
-        forces[nodes] += (-lam[k] * (B / L**2))[:, None] * clearance_gradient(o, P, a)
-    return Contact(forces=forces, gaps=gaps, active=active)
+    rows = getattr(nlp, "contact_rows", None)
+    if K and rows is not None:
+        from .build import contact_nodes
+        nodes = np.asarray(contact_nodes(st))
+        lam = lam_g[rows].reshape(K, len(nodes))
+        gap_rows = g[rows].reshape(K, len(nodes))
+        for k, o in enumerate(scene.obstacles):
+            P = X[nodes]
+            gaps[k, nodes] = o.clearance(P, a)
+            active[k, nodes] = gap_rows[k] < ACTIVE_GAP
+            forces[nodes] += (-lam[k] * (B / L**2))[:, None] * clearance_gradient(o, P, a)
+    pairs = np.asarray(st.self_pairs, dtype=int).reshape(-1, 2)
+    pair_forces = np.zeros(len(pairs))
+    prows = getattr(nlp, "pair_rows", None)
+    if len(pairs) and prows is not None:
+        # row (|d|² − 4a²)/(4a): ∇ wrt node i is d/(2a), the unit direction i − j at contact
+        pair_forces = -lam_g[prows] * (B / L**2)
+        d = (X[pairs[:, 0]] - X[pairs[:, 1]]) / (2.0 * a)
+        np.add.at(forces, pairs[:, 0], pair_forces[:, None] * d)
+        np.add.at(forces, pairs[:, 1], -pair_forces[:, None] * d)
+    return Contact(forces=forces, gaps=gaps, active=active, pairs=pairs, pair_forces=pair_forces)
 
 
 #: a clearance row below this (units of L) is in contact

@@ -125,7 +125,7 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
     for k, (_, slides) in enumerate(st.point_supports):
         if slides:
             rows.append((f"sigma_p{k}", 1, -inf, inf))
-    if st.contact:  # node positions as variables: contact rows stay local (banded)
+    if st.contact or st.self_contact:  # node positions as variables: contact rows stay local
         rows.append(("node", st.dim * N, -inf, inf))
     slices, k = {}, 0
     for name, n, _, _ in rows:
@@ -370,22 +370,37 @@ def _clearance(kind: str, Y, q, d, R, a):
     return ((R - a) ** 2 - rr) / (2.0 * (R - a))
 
 
-def contact_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, rows: _Rows) -> Optional[slice]:
+def contact_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, rows: _Rows) -> tuple:
     """Non-penetration of the obstacles by the nodes, ``clearance ≥ 0`` (inequality rows);
     the node positions are variables tied by ``y_i = y_{i−1} + r_i t_i``.  Nodes suffice:
     the segment between two admissible nodes stays admissible for a half-space and for
     the inside of a tube or a sphere (convex regions), and cuts into a post or a sphere
     from outside by at most h²/(8R) — the order of the discretisation.  Nodes held by a
     support (a clamp or pin that does not slide) carry no row: the scene checked them.
-    Returns the contact rows, obstacle-major (obstacle k, node j at ``k·len(nodes) + i``
-    for the i-th of ``contact_nodes(st)``), None without obstacles."""
-    if not st.contact:
-        return None
+    Returns the slices of the obstacle rows (obstacle-major: obstacle k, the i-th of
+    ``contact_nodes(st)`` at ``k·len(nodes) + i``) and of the self-contact pair rows (in
+    the order of ``st.self_pairs``), each None if absent."""
+    if not (st.contact or st.self_contact):
+        return None, None
     dim, N = st.dim, st.N
     Y = ca.reshape(V["node"], dim, N)  # nodes 1..N
     prev = ca.horzcat(x0, Y[:, :-1])
     rows.add(ca.vec(Y - prev - ca.repmat(r, dim, 1) * dirs.T[:dim, :]), dim * N)
-    nodes = ca.horzcat(x0, Y)[:, list(contact_nodes(st))]
+    every = ca.horzcat(x0, Y)
+    if st.self_pairs:
+        # |y_i − y_j|² ≥ (2a)², divided by 4a so that the gradient is the unit direction
+        # between the nodes at contact and the multiplier is the force
+        i, j = (list(c) for c in zip(*st.self_pairs))
+        d = every[:, i] - every[:, j]
+        a2 = 2.0 * P["radius"]
+        p0 = len(rows)
+        rows.add((ca.sum1(d * d) - a2 * a2).T / (2.0 * a2), len(i), lb=0.0, ub=np.inf)
+        pairs = slice(p0, len(rows))
+    else:
+        pairs = None
+    if not st.contact:
+        return None, pairs
+    nodes = every[:, list(contact_nodes(st))]
     if dim == 2:
         nodes = ca.vertcat(nodes, 0.0 * nodes[0, :])
     a = P["radius"]
@@ -395,7 +410,7 @@ def contact_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, x0
         o = P.vector(base + OBSTACLE_SIZE * k, OBSTACLE_SIZE)
         g = _clearance(kind, nodes, o[0:3], o[3:6], o[6], a)
         rows.add(g.T, nodes.shape[1], lb=0.0, ub=np.inf)
-    return slice(c0, len(rows))
+    return slice(c0, len(rows)), pairs
 
 
 def contact_nodes(st: Structure) -> tuple:
@@ -504,7 +519,7 @@ class RodNLP:
         W = load_work(st, V, P, dirs, r, x0, xN, rows)
         self.unit_rows = unit_constraints(st, dirs, rows)
         extra = support_constraints(st, V, P, dirs, r, ratio, x0, xN, rows)
-        self.contact_rows = contact_constraints(st, V, P, dirs, r, x0, rows)
+        self.contact_rows, self.pair_rows = contact_constraints(st, V, P, dirs, r, x0, rows)
         self.f = f = E_bend + E_twist - W + extra
 
         self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)

@@ -99,9 +99,14 @@ def _private_dir() -> Path:
     return out
 
 
+def _rows_meta(s: Optional[slice]):
+    return None if s is None else [s.start, s.stop]
+
+
 def _level_meta(lv) -> dict:
     return {"n_var": lv.n_var, "n_con": lv.n_con, "lbg": lv.lbg.tolist(), "ubg": lv.ubg.tolist(),
-            "unit_rows": [lv.unit_rows.start, lv.unit_rows.stop], "post_sizes": lv.post_sizes}
+            "unit_rows": _rows_meta(lv.unit_rows), "contact_rows": _rows_meta(lv.contact_rows),
+            "pair_rows": _rows_meta(lv.pair_rows), "post_sizes": lv.post_sizes}
 
 
 def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> Path:
@@ -148,6 +153,8 @@ class NumericLevel:
         self.lbg = np.array(meta["lbg"], dtype=float)
         self.ubg = np.array(meta["ubg"], dtype=float)
         self.unit_rows = slice(*meta["unit_rows"])
+        self.contact_rows, self.pair_rows = (None if meta.get(k) is None else slice(*meta[k])
+                                             for k in ("contact_rows", "pair_rows"))
         self.post_sizes = meta["post_sizes"]
         self._post = post
 

@@ -132,6 +132,8 @@ def classify(scene: Scene) -> str:
         if k.slide is not None:
             vectors.append(k.slide)
     planar = all(_in_plane(np.asarray(v)) for v in vectors) and all(map(_planar_obstacle, scene.obstacles))
+    if scene.self_contact:
+        planar = False  # a rod that touches itself in the plane crosses itself: contact is 3D
     clamps = [s for s in (scene.start, scene.end) if isinstance(s, Clamp)]
     rod = scene.rod
     simple = rod.isotropic and rod.straight
@@ -186,6 +188,8 @@ class Structure:
     point_loads: tuple = ()  # node index of each PointLoad
     point_supports: tuple = ()  # (node index, slides) of each PointSupport
     contact: tuple = ()  # kind of each obstacle: plane | cylinder_out | cylinder_in | sphere_out | sphere_in
+    self_contact: bool = False  # node positions as variables for self-contact rows
+    self_pairs: tuple = ()  # node pairs (i, j) held ≥ 2a apart (self-contact candidates)
 
     def refined(self, factor: int) -> "Structure":
         """The same structure with every span's edges multiplied by ``factor`` (the
@@ -236,7 +240,7 @@ class Structure:
 
 def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "sin",
                  clamp: Optional[str] = None, model: Optional[str] = None,
-                 mesh_bound: float = 2.0, penalty: tuple = (1.0, 0.5)) -> Structure:
+                 mesh_bound: float = 2.0, penalty: tuple = (1.0, 0.5), self_pairs: tuple = ()) -> Structure:
     """The NLP structure of ``scene`` (a Scene or a Ring) at resolution ``N``; validates
     the options (``ValueError`` naming the option)."""
     if isinstance(N, bool) or not isinstance(N, (int, np.integer)):
@@ -293,7 +297,8 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic,
         start_torque=isinstance(a, Clamp) and a.torque is not None,
         end_torque=isinstance(b, Clamp) and b.torque is not None,
-        contact=tuple(contact_kind(o) for o in scene.obstacles),
+        contact=tuple(contact_kind(o) for o in scene.obstacles), self_pairs=tuple(self_pairs),
+        self_contact=scene.self_contact,
         **interior_points(scene, int(N), length_mode))
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
