@@ -178,7 +178,9 @@ def test_straight_rod_under_torque_and_tension():
     """A straight rod between a clamp and a clamp sliding along its axis under tension T
     and a dead axial torque M: twist rate M/C, end rotation M L/C (exact at any N: the
     straight twisted rod is in the discrete space), energy −M²L/(2C) − T L, and the
-    supports exert ∓M about the axis.  Richardson gives the same."""
+    clamp exerts −M about the axis while the torque clamp's own reaction (what holds its
+    tangent; the dead torque is a load, like a dead force along a slide) vanishes.
+    Richardson gives the same."""
     M, T, C = 2.0, 1.0, 0.7
     sc = R.Scene(R.Rod(twisting=C), R.Clamp(),
                  R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), force=(T, 0, 0), torque=M))
@@ -186,7 +188,7 @@ def test_straight_rod_under_torque_and_tension():
         assert res.success and res.stats.model == "framed"
         assert res.energy == pytest.approx(-0.5 * M * M / C - T, rel=1e-9)
         np.testing.assert_allclose(res.reactions["start"].moment, [-M, 0, 0], atol=1e-8)
-        np.testing.assert_allclose(res.reactions["end"].moment, [M, 0, 0], atol=1e-8)
+        np.testing.assert_allclose(res.reactions["end"].moment, [0, 0, 0], atol=1e-8)
     spin = res.solution.nlp.unpack(res.solution.x, res.solution.p).spin
     assert spin[1] == pytest.approx(M / C, rel=1e-9)
 
@@ -244,3 +246,20 @@ def test_seek_validation():
         R.solve(sc, 10, prefer=(0, 1, 0))
     res = R.solve(sc, 10, seek="stable")  # already stable: no step
     assert res.stats.extra["seek"]["steps"] == []
+
+
+@pytest.mark.parametrize("T", [0.0, 6.0, -5.0])
+def test_torque_controlled_greenhill_threshold(T):
+    """The straight rod under torque control loses stability at the critical torque of
+    the clamped–guided rod (rodopt.references.critical_torque: 2(cos p − cos σ) = t sin p/p,
+    σ = ML/2B, t = TL²/B; Greenhill's 8.9868 at T = 0): stable at 0.97 M_c, unstable at
+    1.03 M_c (the straight start is the exact discrete equilibrium, so no iteration is
+    needed and the verdict is that of the straight branch)."""
+    import rodopt.references as ref
+    Mc = ref.critical_torque(T, 1.0, 1.0)
+    if T == 0.0:
+        assert Mc == pytest.approx(8.98681891581813, rel=1e-9)
+    for f, verdict in ((0.97, "stable"), (1.03, "unstable")):
+        sc = R.Scene(R.Rod(), R.Clamp(), R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), force=(T, 0, 0), torque=f * Mc))
+        res = R.solve(sc, 80)
+        assert res.success and res.stability.verdict == verdict

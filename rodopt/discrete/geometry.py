@@ -8,6 +8,8 @@ CasADi 3×1 columns.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _backend as bk
@@ -153,3 +155,32 @@ def frame_twists(frames: np.ndarray) -> np.ndarray:
     """Twist angles between consecutive frames, shape (N−1,), from (N, 3, 3) frames."""
     t, d = frames[:, :, 0], frames[:, :, 1]
     return frame_twist(t[:-1], d[:-1], t[1:], d[1:])
+
+
+def curve_from_darboux(x0: np.ndarray, t0: np.ndarray, d0: np.ndarray, u: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Nodes (N+1, 3) of the curve whose material frame starts at (``t0``, ``d0``) and
+    turns by the Darboux vector ``u`` (N, 3), given in material components (τ, κ2, κ3),
+    over edges of lengths ``h`` (N,): each edge is straight along the frame's tangent at
+    its start rotated by half its own turn (second order), the frame then rotated by the
+    whole.  The rest shape of a naturally curved rod (for drawing)."""
+    t, d = np.asarray(t0, float), np.asarray(d0, float)
+    d = d - (d @ t) * t
+    d /= np.linalg.norm(d)
+    X = [np.asarray(x0, float)]
+    for (tau, k2, k3), hi in zip(np.asarray(u, float), np.asarray(h, float)):
+        F = np.column_stack([t, d, np.cross(t, d)])
+        w = F @ np.array([tau, k2, k3]) * hi  # rotation vector in space
+        Rh, R = _rotation(0.5 * w), _rotation(w)
+        X.append(X[-1] + hi * (Rh @ t))
+        t, d = R @ t, R @ d
+    return np.array(X)
+
+
+def _rotation(w: np.ndarray) -> np.ndarray:
+    """Rotation matrix of the rotation vector ``w`` (Rodrigues)."""
+    a = float(np.linalg.norm(w))
+    if a < 1e-300:
+        return np.eye(3)
+    k = w / a
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(a) * K + (1.0 - math.cos(a)) * (K @ K)

@@ -150,6 +150,10 @@ def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: flo
                 n = c * n + s * cross3(t, n)
                 gt = gt - s * cross3(p[ps[f"nor_{tag}"]], gn)
             m = cross3(t, gt) + cross3(n, gn)
+            if sup.torque is not None:
+                # the dead axial torque is a load, not a reaction (as a dead force along a
+                # slide is): the support's own moment is what holds the tangent
+                m = m - p[ps[f"torque_{tag}"]][0] * t
             m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
             moment = m * (B / L)
         out[name] = Reaction(force=force, moment=moment)

@@ -10,13 +10,19 @@ import ast
 import math
 import operator
 
+from rodopt.references import complete_e, complete_k
+
 _BIN = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
         ast.Div: operator.truediv, ast.Pow: operator.pow}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+
 FUNCTIONS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt,
              "exp": math.exp, "log": math.log, "abs": abs, "radians": math.radians,
              "degrees": math.degrees, "atan2": math.atan2, "asin": math.asin,
-             "acos": math.acos, "atan": math.atan}
+             "acos": math.acos, "atan": math.atan,
+             # complete elliptic integrals of parameter m = k² (Carlson forms, not scipy's
+             # ellipk: the references' own, tested against mpmath)
+             "ellipk": lambda m: complete_k(m), "ellipe": lambda m: complete_e(m)}
 CONSTANTS = {"pi": math.pi, "e": math.e}
 #: the longest expression accepted, in characters
 MAX_LENGTH = 1000

@@ -76,7 +76,7 @@ SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "sli
                 "pin": {"type", "position", "slide", "force"},
                 "free": {"type", "force", "moment"}}
 RING_KEYS = {"turns", "position", "tangent", "normal"}
-SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter", "seek"}
+SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter", "seek", "prefer"}
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
                    "reaction_cap", "skip_energy_order", "skip_shape_order", "note"}
 STRING_KEYS = {"type", "form"}
@@ -302,11 +302,19 @@ def _reference_signature(function: str) -> Optional[dict]:
     for p in inspect.signature(fn).parameters.values():
         if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             return None
-        number = hints.get(p.name) in (float, int)
+        number = _accepts_number(hints.get(p.name))
         if p.default is p.empty and not number:
             return None  # needs e.g. a support object: cannot be given in a file
         out[p.name] = (number, p.default)
     return out
+
+
+def _accepts_number(hint) -> bool:
+    """Whether an annotation admits a plain number (``float``, ``int``, or a union with
+    one of them, e.g. ``float | None`` or ``float | Callable``)."""
+    if hint in (float, int):
+        return True
+    return any(a in (float, int) for a in typing.get_args(hint))
 
 
 def reference_functions() -> tuple:
@@ -432,7 +440,9 @@ class Problem:
     def _scene_kinds(self) -> tuple:
         if isinstance(self.scene, Ring):
             return ("ring", "ring")
-        return (support_kind(self.scene.start), support_kind(self.scene.end))
+        # a clamp that turns under a torque holds only its tangent: a guided end
+        return tuple("guided" if isinstance(s, Clamp) and s.torque is not None else support_kind(s)
+                     for s in (self.scene.start, self.scene.end))
 
     def _check_reference(self, ref, fn: str) -> None:
         """The decidable mismatches between the reference and the scene: the kinds of the
@@ -444,7 +454,8 @@ class Problem:
             raise ValueError(f"{where} is for a rod of length {ref.L:g}, the scene's rod has length {L:g}")
         kinds = self._scene_kinds()
         if isinstance(ref, PlanarSolution):
-            ref_kinds = tuple(ref.supports)
+            # a roller is a pin on a guide (rodopt: Pin(slide=...))
+            ref_kinds = tuple("pin" if k == "roller" else k for k in ref.supports)
             ok = ref_kinds == kinds
         elif not ref.clamps and not ref.reactions:  # a closed rod: no supports at all
             ref_kinds, ok = ("ring", "ring"), kinds == ("ring", "ring")
@@ -519,6 +530,40 @@ class Problem:
         if self.reference is None:
             raise ValueError(f"problem {self.name!r} has no reference")
         return compare(result, self.reference)
+
+    def sweep(self, grid=None, N: Optional[int] = None, **options):
+        """A parameter sweep of this problem (``rodopt.sweep``; see
+        ``rodopt.analysis.sweep``): ``problem.sweep(alpha=np.linspace(0, 10, 101),
+        angle=[-90, -120], out="alpha.parquet")``.
+
+        Keywords that name a parameter of the file are the grid (or give ``grid``: a dict
+        or a list of dicts, as for ``rodopt.sweep``); the others are options of
+        ``rodopt.sweep`` and of ``solve``.  Parameters not swept keep this problem's
+        values; N defaults to the file's.  Each worker rebuilds the problem from its file
+        and the point's parameters (nothing but the file name and numbers is sent), and
+        solves it with its [solve] options and start.
+
+        The sweep engine is in ``rodopt.analysis``, a sibling layer the problem registry
+        must not import (``pyproject.toml``): it is looked up when this method runs, and
+        it knows nothing of problems (it calls ``solve`` on what the factory returns).
+        """
+        import importlib
+        names = [k for k in tomllib.loads(_read(self.path)).get("parameters", {})]
+        axes = {k: options.pop(k) for k in list(options) if k in names}
+        if grid is None:
+            if not axes:
+                raise ValueError(f"{self.path.name}: sweep: give the values of at least one parameter "
+                                 f"({', '.join(names) or 'the file has none'})")
+            grid = axes
+        elif axes:
+            raise ValueError(f"{self.path.name}: sweep: give the grid or parameter keywords "
+                             f"({', '.join(axes)}), not both")
+        swept = set(grid) if isinstance(grid, dict) else {k for p in grid for k in p}
+        fixed = {k: self.parameters[k] for k in names if k not in swept}
+        if N is None:
+            N = int(self.solve_options.get("N", 100))
+        engine = importlib.import_module("rodopt.analysis.sweep")
+        return engine.sweep(functools.partial(load_problem, str(self.path), **fixed), grid, N, **options)
 
 
 def load_problem(name: str, **overrides) -> Problem:
@@ -631,6 +676,8 @@ def load_problem(name: str, **overrides) -> Problem:
                 rng = f"from {lo} to {hi:,}" if hi is not None else f">= {lo}"
                 raise ValueError(f"{path.name}: solve.{k}: expected an integer {rng}, got {v!r}")
             opts[k] = v
+        elif k == "prefer":
+            opts[k] = ev.vector("solve.prefer", v)
         elif k == "tol":
             opts[k] = ev.scalar("solve.tol", v)
             if not opts[k] > 0:

@@ -15,8 +15,10 @@ Planar (xy-plane, tangent angle from +x, start clamp at the origin along +x):
 """
 
 from ._elliptic import complete_e, complete_k, ellip_d, ellip_e, ellip_f, jacobi_amplitude
+from ._extended import ExtendedPlanarSolution
 from ._results import PlanarSolution, SpatialSolution
-from .bvp import ClampedEnd, FreeEnd, PinnedEnd, shoot_planar, solve_planar_bvp
+from .bend45 import BEND45_PUBLISHED, Bend45, bend45, bend45_linear_deflection
+from .bvp import ClampedEnd, FreeEnd, PinnedEnd, PointLoad, SlidingEnd, shoot_planar, solve_planar_bvp
 from .cantilever import (
     EndMomentCantilever,
     HeavyCantilever,
@@ -25,8 +27,23 @@ from .cantilever import (
     cantilever_tip_load,
     heavy_cantilever,
 )
+from .columns import BuckledColumn, buckled_column
 from .elastica import clamped_loop, clamped_s_curve, planar_elastica
 from .euler import EulerStrut, euler_clamped, euler_critical_load, euler_pinned
+from .helical3d import (
+    EndMomentHelix,
+    HelicalSpring,
+    NaturalHelix,
+    end_moment_helix,
+    helical_spring,
+    love_spring_deflection,
+    natural_helix,
+)
+from .kirchhoff3d import Rod3DSolution, SpatialClamp, SpatialFreeEnd, SpatialGuidedEnd, solve_kirchhoff3d
+from .precurved import PrecurvedCantilever, PrecurvedEndMoment, precurved_cantilever, precurved_end_moment
+from .rings import PinchedRing, RingOnPoint, pinched_ring, ring_on_point
+from .supported import SimplySupportedBeam, ThreePointBending, simply_supported_point_load, three_point_bending
+from .torque import TwistedUnderTorque, critical_torque, torque_tension_condition, twisted_under_torque
 from .twisted import (
     HelixRod,
     TwistedRing,
@@ -38,37 +55,74 @@ from .twisted import (
 )
 
 __all__ = [
+    "BEND45_PUBLISHED",
+    "Bend45",
+    "BuckledColumn",
     "ClampedEnd",
     "EndMomentCantilever",
+    "EndMomentHelix",
     "EulerStrut",
+    "ExtendedPlanarSolution",
     "FreeEnd",
     "HeavyCantilever",
+    "HelicalSpring",
     "HelixRod",
+    "NaturalHelix",
+    "PinchedRing",
     "PinnedEnd",
     "PlanarSolution",
+    "PointLoad",
+    "PrecurvedCantilever",
+    "PrecurvedEndMoment",
+    "RingOnPoint",
+    "Rod3DSolution",
+    "SimplySupportedBeam",
+    "SlidingEnd",
+    "SpatialClamp",
+    "SpatialFreeEnd",
+    "SpatialGuidedEnd",
     "SpatialSolution",
+    "ThreePointBending",
     "TipLoadCantilever",
     "TwistedRing",
     "TwistedRod",
+    "TwistedUnderTorque",
+    "bend45",
+    "bend45_linear_deflection",
+    "buckled_column",
     "cantilever_end_moment",
     "cantilever_tip_load",
     "clamped_loop",
     "clamped_s_curve",
     "complete_e",
     "complete_k",
+    "critical_torque",
     "ellip_d",
     "ellip_e",
     "ellip_f",
+    "end_moment_helix",
     "euler_clamped",
     "euler_critical_load",
     "euler_pinned",
     "greenhill",
     "greenhill_critical_twist",
     "heavy_cantilever",
+    "helical_spring",
     "helix",
     "jacobi_amplitude",
+    "love_spring_deflection",
     "michell_ring",
+    "natural_helix",
+    "pinched_ring",
     "planar_elastica",
+    "precurved_cantilever",
+    "precurved_end_moment",
+    "ring_on_point",
     "shoot_planar",
+    "simply_supported_point_load",
+    "solve_kirchhoff3d",
     "solve_planar_bvp",
+    "three_point_bending",
+    "torque_tension_condition",
+    "twisted_under_torque",
 ]

@@ -191,12 +191,15 @@ def to_vtp(result, path: PathLike) -> Path:
     Fn = node_frames(result)
     n = X.shape[0]
     ids = np.arange(n, dtype=np.int64)
-    pd = "\n".join([
+    arrays = [
         _data_array("tangent", Fn[:, :, 0], 3),
         _data_array("d2", Fn[:, :, 1], 3),
         _data_array("d3", Fn[:, :, 2], 3),
         _data_array("arc_length", result.arclengths, 1),
-    ])
+    ]
+    if getattr(result, "contact", None) is not None:  # the force the obstacles (and the rod) exert
+        arrays.append(_data_array("contact_force", np.asarray(result.contact.forces, float), 3))
+    pd = "\n".join(arrays)
     fd = "\n".join([
         _data_array("energy", np.array([result.energy], float), 1, indent="      "),
         _data_array("N", np.array([result.N], np.int64), 1, kind="Int64", indent="      "),

@@ -121,12 +121,22 @@ def plot_result(result, reference=None, path=None, frames_every: Optional[int] =
     M = 0.5 * (X[edges] + X[edges + 1])
 
     fig = new_figure()
+    rest = rest_shape(result.scene, N)
+    contact = getattr(result, "contact", None)
     if planar:
         ax = fig.add_subplot()
         _draw_planar(ax, X, ref, M, F[edges], a, N)
+        if rest is not None:
+            ax.plot(rest[:, 0], rest[:, 1], "-", color=ROD_COLOR, lw=1.2, alpha=0.3, label="rest shape")
+        _draw_obstacles_planar(ax, result.scene, X)
     else:
         ax = fig.add_subplot(projection="3d")
         _draw_spatial(ax, X, ref, M, F[edges], a, N, finite)
+        if rest is not None:
+            ax.plot(rest[:, 0], rest[:, 1], rest[:, 2], "-", color=ROD_COLOR, lw=1.2, alpha=0.3,
+                    label="rest shape")
+    if contact is not None:
+        _draw_contact(ax, X, contact, a, planar)
     for idx, marker, label in _support_markers(result.scene):
         p = X[idx]
         if planar:
@@ -139,6 +149,71 @@ def plot_result(result, reference=None, path=None, frames_every: Optional[int] =
     ax.legend(loc="best", fontsize=8, framealpha=0.85)
     save_figure(fig, path)
     return fig
+
+
+CONTACT_COLOR = "tab:orange"
+
+
+def rest_shape(scene, N: int) -> Optional[np.ndarray]:
+    """Nodes (N+1, 3) of the unloaded natural shape from the start clamp (None for a
+    straight rod or a start that is not a clamp): drawn faintly beside the equilibrium."""
+    from rodopt.discrete.geometry import curve_from_darboux
+    from rodopt.scene import Clamp, Scene
+    if not isinstance(scene, Scene) or scene.rod.straight or not isinstance(scene.start, Clamp):
+        return None
+    L = scene.rod.length
+    h = np.full(N, L / N)
+    k2, k3, tau = scene.rod.natural_at((np.arange(N) + 0.5) * L / N)
+    return curve_from_darboux(np.asarray(scene.start.position), np.asarray(scene.start.tangent),
+                              scene.start.director, np.column_stack([tau, k2, k3]), h)
+
+
+def _draw_obstacles_planar(ax, scene, X) -> None:
+    """Planes as lines, posts (axis ⟂ plane) and spheres as circles, tubes along the
+    plane as their two walls, over the drawn region."""
+    from matplotlib.patches import Circle
+
+    from rodopt.scene import Cylinder, Plane, Scene
+    if not isinstance(scene, Scene) or not scene.obstacles:
+        return
+    lo, hi = X[:, :2].min(axis=0), X[:, :2].max(axis=0)
+    pad = 0.25 * max(float(np.max(hi - lo)), 1e-9)
+    lo, hi = lo - pad, hi + pad
+    for k, o in enumerate(scene.obstacles):
+        label = "obstacle" if k == 0 else None
+        if isinstance(o, Plane) or (isinstance(o, Cylinder) and abs(o.axis[2]) < 0.5):
+            if isinstance(o, Plane):
+                lines = [(np.asarray(o.point)[:2], np.asarray(o.normal)[:2])]
+            else:
+                n = np.array([-o.axis[1], o.axis[0]])
+                lines = [(np.asarray(o.point)[:2] + s * o.radius * n, n) for s in (1.0, -1.0)]
+            for q, n in lines:
+                d = np.array([-n[1], n[0]])
+                span = np.linspace(-1.0, 1.0, 2) * float(np.linalg.norm(hi - lo))
+                P = q[None, :] + np.outer(span, d) + np.outer(np.ones(2), (d @ (0.5 * (lo + hi) - q)) * d)
+                ax.plot(P[:, 0], P[:, 1], "-", color="0.35", lw=2.0, label=label)
+                label = None
+        else:
+            c = np.asarray(o.point if isinstance(o, Cylinder) else o.center)[:2]
+            ax.add_patch(Circle(tuple(c), o.radius, fill=not getattr(o, "inside", False), fc="0.85",
+                                ec="0.35", lw=1.5, label=label))
+
+
+def _draw_contact(ax, X, contact, a: float, planar: bool) -> None:
+    """Contact points and the contact forces on them (arrows, longest = 2 a-lengths)."""
+    f = np.asarray(contact.forces)
+    on = np.flatnonzero(np.linalg.norm(f, axis=1) > 1e-9 * max(float(np.max(np.linalg.norm(f, axis=1))), 1e-300))
+    if not on.size:
+        return
+    scale = 2.0 * a / float(np.max(np.linalg.norm(f[on], axis=1)))
+    P, V = X[on], f[on] * scale
+    if planar:
+        ax.plot(P[:, 0], P[:, 1], "o", color=CONTACT_COLOR, ms=4, zorder=7, label="contact")
+        ax.quiver(P[:, 0], P[:, 1], V[:, 0], V[:, 1], color=CONTACT_COLOR, angles="xy", scale_units="xy",
+                  scale=1.0, width=0.004, zorder=7, label="contact force")
+    else:
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], "o", color=CONTACT_COLOR, ms=4, label="contact")
+        ax.quiver(P[:, 0], P[:, 1], P[:, 2], V[:, 0], V[:, 1], V[:, 2], color=CONTACT_COLOR, label="contact force")
 
 
 def _draw_planar(ax, X, ref, M, Fe, a, N) -> None:
