@@ -62,6 +62,8 @@ class Stats:
         IPOPT's own return status.
     extra : dict
         Anything else (e.g. Richardson error estimates).
+    wall_seconds : float
+        The whole ``solve`` call, end to end (NaN if not measured).
     """
 
     iterations: int
@@ -78,10 +80,17 @@ class Stats:
     max_violation: float
     ipopt_status: str
     extra: dict = field(default_factory=dict)
+    wall_seconds: float = float("nan")
 
     @property
     def total_seconds(self) -> float:
         return self.build_seconds + self.solve_seconds
+
+    @property
+    def own_seconds(self) -> float:
+        """rodopt's own work in the call: set-up, checks and post-processing — the wall
+        time less the IPOPT call and the build."""
+        return self.wall_seconds - self.solve_seconds - self.build_seconds
 
 
 class Verdict(str, enum.Enum):

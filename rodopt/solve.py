@@ -175,6 +175,18 @@ def solve(scene: Scene, N: int = 100, *, length_mode: str = "equal", variant: st
     -------
     Result
     """
+    t_call = time.perf_counter()
+    res = _solve(scene, N, length_mode=length_mode, variant=variant, clamp=clamp, model=model, initial=initial,
+                 tol=tol, max_iter=max_iter, verbose=verbose, ipopt=ipopt, mesh_bound=mesh_bound,
+                 penalty=penalty, richardson=richardson, graph=graph, jit=jit, seek=seek, prefer=prefer)
+    res.stats.wall_seconds = time.perf_counter() - t_call
+    return res
+
+
+def _solve(scene, N, *, length_mode, variant, clamp, model, initial, tol, max_iter, verbose, ipopt, mesh_bound,
+           penalty, richardson, graph, jit, seek, prefer) -> Result:
+    """``solve`` without its timer (the nested solves of seek, far scenes and self-contact
+    call ``solve`` itself: the outermost call's wall time is the one kept)."""
     if not isinstance(scene, (Scene, Ring)):
         raise ValueError(f"scene must be a rodopt.Scene or rodopt.Ring, got {type(scene).__name__}")
     choice("graph", graph, ("mx", "sx"))

@@ -39,6 +39,8 @@ FEASIBILITY_TOL = 1e-7
 #: multipliers, not returned).
 STATIONARITY_RTOL = 1e-4
 _FORCE_PARAMS = ("force_s", "force_e", "moment_e", "load")
+_FORCE_INDEX = np.concatenate([np.arange(param_slices()[k].start, param_slices()[k].stop) for k in _FORCE_PARAMS])
+_EPS10 = 10.0 * np.finfo(float).eps
 
 
 def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
@@ -46,12 +48,13 @@ def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]
     their bounds, the largest load or reaction entry, and the round-off floor of the
     residual (all nondimensional, see ``STATIONARITY_RTOL``)."""
     N = nlp.st.N
-    free = (x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7)
-    r = float(np.max(np.abs(post.dLdx[free]), initial=0.0)) * N
-    ps = param_slices()
-    loads = max(float(np.max(np.abs(p[ps[k]]))) for k in _FORCE_PARAMS)
-    force = max(loads, float(np.max(np.abs(post.dLdp), initial=0.0)))
-    roundoff = 10.0 * np.finfo(float).eps * N * N * max(1.0, float(np.max(np.abs(x), initial=0.0)))
+    g = np.abs(post.dLdx)
+    if np.isfinite(nlp.lbx).any() or np.isfinite(nlp.ubx).any():
+        g = g[(x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7)]
+    r = float(g.max(initial=0.0)) * N
+    loads = float(np.abs(p[_FORCE_INDEX]).max())
+    force = max(loads, float(np.abs(post.dLdp).max(initial=0.0)))
+    roundoff = _EPS10 * N * N * max(1.0, float(np.abs(x).max(initial=0.0)))
     return r, force, roundoff
 
 

@@ -26,13 +26,21 @@ PARAM_ORDER = tuple(sorted(PARAM_SIZES))
 FIXED_SIZE = sum(PARAM_SIZES.values())
 
 
-def param_slices() -> dict[str, slice]:
-    """Where each named parameter sits in the fixed block of the parameter vector."""
+def _slices() -> dict[str, slice]:
     out, k = {}, 0
     for name in PARAM_ORDER:
         out[name] = slice(k, k + PARAM_SIZES[name])
         k += PARAM_SIZES[name]
     return out
+
+
+_SLICES = _slices()
+
+
+def param_slices() -> dict[str, slice]:
+    """Where each named parameter sits in the fixed block of the parameter vector (one
+    dict, computed once: treat it as read-only)."""
+    return _SLICES
 
 
 def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:

@@ -50,8 +50,8 @@ def support_kind(s) -> EndKind:
 def _in_plane(v) -> bool:
     """z-component negligible relative to the vector itself (scale-free: a 1e-18 N force
     on a micro-wire is not 'zero')."""
-    v = np.asarray(v, dtype=float)
-    return abs(v[2]) <= 1e-12 * float(np.max(np.abs(v)))
+    x, y, z = (float(c) for c in v)  # plain floats: this runs on every solve
+    return abs(z) <= 1e-12 * max(abs(x), abs(y), abs(z))
 
 
 def _planar_clamp_angle(c: Clamp) -> float:
@@ -347,6 +347,8 @@ def _natural_in(scene: Scene, model: str) -> bool:
     the planar model, curvature and twist in the framed one (the spatial model has no
     frames: only a straight isotropic rod is spatial)."""
     rod = scene.rod
+    if rod.straight:
+        return False
     if model == "planar":
         axis = planar_axis(scene)
         if axis is None:

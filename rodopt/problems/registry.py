@@ -216,6 +216,12 @@ def _support(ev: _Eval, key: str, t) -> Any:
         raise ValueError(f"{ev.where(key)}: {exc}") from None
 
 
+def _pair(ev: _Eval, key: str, v: list) -> tuple:
+    if len(v) != 2:
+        raise ValueError(f"{ev.where(key)}: expected a pair of numbers, got {v!r}")
+    return tuple(ev.scalar(f"{key}[{i}]", x) for i, x in enumerate(v))
+
+
 def _array(path, data: dict, key: str) -> list:
     t = data.get(key, [])
     if not isinstance(t, list):
@@ -621,8 +627,9 @@ def load_problem(name: str, **overrides) -> Problem:
             raise ValueError(f"{path.name}: derived.{k}: expected a finite number, got {v!r}")
     ev = _Eval(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
-    rod_kw = {k: (ev.vector(f"rod.{k}", v)[:2] if isinstance(v, list) else ev.scalar(f"rod.{k}", v))
-              for k, v in rod_t.items()}
+    # bending may be a pair [B2, B3] and natural_curvature is one [κ̂2, κ̂3]; all else numbers
+    rod_kw = {k: (_pair(ev, f"rod.{k}", v) if k in ("bending", "natural_curvature") and isinstance(v, list)
+                  else ev.scalar(f"rod.{k}", v)) for k, v in rod_t.items()}
     try:
         if "youngs_modulus" in rod_kw:
             shape = {k: rod_kw.pop(k) for k in ("natural_curvature", "natural_twist") if k in rod_kw}
