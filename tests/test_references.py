@@ -89,7 +89,7 @@ def test_elliptic_integrals_match_mpmath_for_all_angles():
 
 
 def test_elliptic_integral_at_scipy_trap():
-    # scipy 1.17.1 ellipeinc returns 1.5490 here (DESIGN.md §5, scipy issue #19498)
+    # scipy 1.17.1 ellipeinc returns 1.5490 here (scipy issue #19498; mpmath.ellipe gives 1.16620)
     mpmath = pytest.importorskip("mpmath")
     phi, m = 1.1872410672083598, 0.09871763252779155
     assert_allclose(ref.ellip_e(phi, m), 1.16620229195508, rtol=1e-13)
@@ -355,7 +355,7 @@ def test_clamped_loop_turns_once_and_circle_limit():
 
 def test_symmetric_s_between_horizontal_clamps_at_half_half_is_a_saddle():
     sol = ref.planar_elastica((0.5, 0.5), 0.0, guess="s-curve")
-    assert sol.stability_eigenvalue() < 0  # DESIGN.md §5: minima are an asymmetric pair
+    assert sol.stability_eigenvalue() < 0  # the symmetric S is a saddle: the minima are an asymmetric mirror pair
 
 
 # ---------------------------------------------------------------- twisted rods

@@ -48,7 +48,8 @@ def test_cantilever_alpha2_second_order(order):
 
 
 def test_paper_edge_clamp_is_first_order(order):
-    """The paper's clamp fixes the first edge: rigid half edge, O(1/N) (DESIGN.md)."""
+    """The paper's clamp fixes the first edge: the spline is straight up to the first edge
+    midpoint, so the clamp effectively sits at h/2 and the error is O(1/N)."""
     Ns = [20, 40, 80]
     errs = [np.linalg.norm(R.solve(cantilever(), N=N, clamp="edge").tip[:2] - TIP) for N in Ns]
     assert order(Ns, errs) == pytest.approx(1.0, abs=0.15)

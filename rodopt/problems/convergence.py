@@ -101,13 +101,22 @@ def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: boo
     """Solve ``problem`` (a ``rodopt.problems.Problem``) at each N and compare.
 
     ``Ns`` (default ``DEFAULT_NS``) must be at least two strictly increasing positive
-    integers (``ValueError`` otherwise, before anything is solved)."""
+    integers (``ValueError`` otherwise, before anything is solved).  Unless an initial
+    guess is given (by the caller or the problem file), each N after the first starts
+    from the last converged N's result, so the table follows one branch: a default start
+    can land on different equilibria at N and 2N, and their errors would not measure the
+    order."""
     Ns = check_Ns(DEFAULT_NS if Ns is None else Ns)
     errs = {q: [] for q in QUANTITIES}
     its, secs, stats = [], [], []
     t0 = time.perf_counter()
+    follow = "initial" not in solve_options and problem.solve_options.get("initial", "default") == "default"
+    prev = None
     for i, N in enumerate(Ns):
-        res = problem.solve(N, **solve_options)
+        opts = dict(solve_options) if prev is None else {**solve_options, "initial": prev}
+        res = problem.solve(N, **opts)
+        if follow and res.success:
+            prev = res
         stats.append(res.status)
         its.append(res.stats.iterations)
         secs.append(res.stats.solve_seconds)
