@@ -237,3 +237,27 @@ def test_cache_refuses_a_shared_directory(cache):
 def test_bad_calls_name_the_field(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_convergence_study_follows_one_branch():
+    """convergence_table starts every N after the first from the last converged result
+    (the issue's clamp–pin scene lands on different branches at N = 247 and 494 from the
+    default start)."""
+    from rodopt.problems.convergence import convergence_table
+    sc = R.Scene(ROD, R.Clamp(), R.Pin(position=(0.23, 0.17, 0)))
+
+    class Recorder:
+        name, solve_options, seen = "clamp-pin", {}, []
+
+        def solve(self, N, **opts):
+            self.seen.append(opts.get("initial"))
+            return R.solve(sc, N, **opts)
+
+        def compare(self, res):  # the errors do not matter here, only the starts
+            from types import SimpleNamespace
+            return SimpleNamespace(energy_error=1.0, shape_error=1.0, tip_error=1.0, reaction_errors={})
+
+    rec = Recorder()
+    table = convergence_table(rec, [247, 494])
+    assert rec.seen[0] is None and isinstance(rec.seen[1], R.Result)
+    assert all(s == "converged" for s in table.statuses)
