@@ -125,6 +125,10 @@ class Stability:
         ``"dense"``, ``"inertia+shift-invert"``, ``"shift-invert"`` or ``"none"``.
     reason : str
         Why the verdict is unknown (the result's status), else ``""``.
+    in_plane : Stability or None
+        For a planar scene whose verdict comes from out-of-plane perturbations: the
+        verdict against in-plane perturbations alone (the planar problem's own, e.g. for
+        a snap-through in the plane).
     """
 
     verdict: Verdict
@@ -134,6 +138,7 @@ class Stability:
     vectors: np.ndarray
     method: str
     reason: str = ""
+    in_plane: Optional["Stability"] = None
 
     @property
     def stable(self) -> bool:

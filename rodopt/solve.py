@@ -9,7 +9,7 @@ from typing import Optional
 
 import numpy as np
 
-from rodopt.nlp.assemble import Timing, assemble
+from rodopt.nlp.assemble import FEASIBILITY_TOL, Timing, assemble
 from rodopt.nlp.cache import get_nlp
 from rodopt.nlp.guess import initial_state, retwist, ring_state
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
@@ -25,6 +25,9 @@ from .validate import choice, flag, vector3
 #: a scene held farther than this many rod lengths from the origin is solved relative to
 #: its anchor (at 1e15 L the digits of the shape are lost to cancellation in x₀ + Σ r t)
 FAR = 100.0
+#: beyond this many rod lengths from the origin even the returned (absolute) nodes cannot
+#: hold FEASIBILITY_TOL (ε·1e7 ≈ 2e-9 L): refused
+FAR_LIMIT = 1e7
 
 
 #: what ``solve(seek=...)`` can look for
@@ -205,6 +208,11 @@ def _solve(scene, N, *, length_mode, variant, clamp, model, initial, tol, max_it
         raise ValueError("prefer is used only with seek='stable'")
     if is_far(scene):
         d = scene.anchor
+        reach = float(np.max(np.abs(d))) / scene.rod.length
+        if reach > FAR_LIMIT:
+            raise ValueError(f"the scene is held {reach:.3g} rod lengths from the origin (Scene.start/end "
+                             f"position): double precision cannot place nodes there to rodopt's accuracy "
+                             f"({FEASIBILITY_TOL:g} L); put the origin near the rod")
         res = solve(scene.translated(-d), N, length_mode=length_mode, variant=variant, clamp=clamp,
                     model=model, initial=moved_initial(initial, -d), tol=tol, max_iter=max_iter,
                     verbose=verbose, ipopt=ipopt, mesh_bound=mesh_bound, penalty=penalty,
@@ -215,7 +223,7 @@ def _solve(scene, N, *, length_mode, variant, clamp, model, initial, tol, max_it
                       model=model, mesh_bound=mesh_bound, penalty=penalty)
     p = scene_parameters(scene, st)
     if richardson is not None:
-        if richardson not in (2, 3) or isinstance(richardson, bool):
+        if isinstance(richardson, bool) or not isinstance(richardson, (int, np.integer)) or richardson not in (2, 3):
             raise ValueError(f"richardson must be None, 2 (N, 2N) or 3 (N, 2N, 4N), got {richardson!r}")
         if length_mode != "equal":
             raise ValueError("richardson needs length_mode='equal' (nodes at fixed arc lengths)")

@@ -71,8 +71,10 @@ def _reference_fold() -> float:
 
 def test_snap_through_fold(order):
     """A buckled clamped strut (Δ = 0.1 L) whose end tangent is rotated by β snaps at a
-    fold; arclength continuation passes it, labels the branch beyond it unstable, and
-    locates the fold with an O(N⁻²) error."""
+    fold; arclength continuation passes it, labels the branch beyond it unstable in the
+    plane, and locates the fold with an O(N⁻²) error.  (In 3D, with C = B, the arch with a
+    rotated end is unstable out of the plane already: the planar snap-through is the
+    in-plane verdict, ``stability.in_plane``.)"""
     bf = _reference_fold()
     Ns = [40, 80, 160]
     folds = []
@@ -81,8 +83,9 @@ def test_snap_through_fold(order):
         assert br.complete and len(br.folds) == 1
         folds.append(math.degrees(br.folds[0]))
         k = int(np.argmax(br.parameter))
-        assert all(v == "stable" for v in br.verdict[:k - 1])
-        assert all(v == "unstable" for v in br.verdict[k + 1:])
+        plane = [r.stability.in_plane.verdict for r in br.results]
+        assert all(v == "stable" for v in plane[:k - 1])
+        assert all(v == "unstable" for v in plane[k + 1:])
     errs = [abs(f - bf) for f in folds]
     assert order(Ns, errs) == pytest.approx(2.0, abs=0.2)
     # C·h² with C from the N = 40 error against the reference fold (≈ 0.011° at N = 160)

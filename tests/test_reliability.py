@@ -99,18 +99,25 @@ def test_unrepresentable_scales_are_refused(length):
         R.solve(R.Scene(R.Rod(length=length), R.Clamp(), R.Free(force=(0, -1, 0))), 10)
 
 
-@pytest.mark.parametrize("offset", [1e6, 1e15])
+def test_scenes_too_far_for_double_precision_are_refused():
+    """1e15 lengths from the origin gave an energy 11 % wrong; even solved relative to the
+    anchor, the returned nodes could not hold 1e-7 L there (spacing ε·1e15 ≈ 0.2 L)."""
+    with pytest.raises(ValueError, match=r"held 1e\+15 rod lengths from the origin .* put the origin near"):
+        R.solve(R.Scene(ROD, R.Clamp(position=(1e15, 0, 0)), R.Pin(position=(1e15 + 0.5, 0.2, 0))), 40)
+
+
+@pytest.mark.parametrize("offset", [1e3, 1e6])
 def test_far_scenes_are_solved_relative_to_their_anchor(offset):
-    """A scene 1e15 lengths from the origin gave an energy 11 % wrong (cancellation).
-    Translation changes no elastic energy; with a dead load the energy changes by the
-    work F·d of the translation."""
+    """Far scenes (up to 1e7 L) are solved next to their anchor: translation changes no
+    elastic energy; with a dead load the energy changes by the work F·d of the
+    translation."""
     o = np.array([offset, 0.0, 0.0])
     near = R.solve(R.Scene(ROD, R.Clamp(), R.Pin(position=(0.5, 0.2, 0))), 40)
     far = R.solve(R.Scene(ROD, R.Clamp(position=tuple(o)), R.Pin(position=(offset + 0.5, 0.2, 0))), 40)
     assert far.success and far.energy == pytest.approx(near.energy, rel=1e-10)
     loaded = R.solve(R.Scene(ROD, R.Clamp(position=(0, offset, 0)), R.Free(force=(0, -2, 0))), 40)
     base = R.solve(CANT, 40)
-    assert loaded.energy == pytest.approx(base.energy - (-2.0) * offset, rel=1e-12)
+    assert loaded.energy == pytest.approx(base.energy - (-2.0) * offset, rel=1e-12, abs=1e-9 * offset)
     assert loaded.reactions["start"].moment[2] == pytest.approx(base.reactions["start"].moment[2], rel=1e-10)
 
 

@@ -275,13 +275,24 @@ def clearance_gradient(o, P: np.ndarray, a: float) -> np.ndarray:
 
 def analyse_solution(sol: Solution) -> Stability:
     """The stability analysis of a solved point (handed to its Result): in its own model,
-    or — for a planar solution of an anisotropic or naturally curved rod — against every
-    perturbation, in and out of the plane (``analyse_lateral``)."""
+    and for a planar solution also against perturbations out of the plane
+    (``analyse_lateral``, the framed model at the lifted point).  An anisotropic or
+    naturally curved rod gets the lifted verdict; an isotropic straight one keeps its
+    planar verdict unless the lifted analysis finds a negative direction (an out-of-plane
+    instability: reported unstable) — its out-of-plane zero modes are the rigid
+    rotations a pin allows, not instabilities."""
     st, scene = sol.structure, sol.scene
-    if (st.model == "planar" and scene is not None and not isinstance(scene, Ring) and not st.contact
-            and not st.end_moment and not (scene.rod.isotropic and scene.rod.straight)):
-        return analyse_lateral(sol)
-    return stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
+    planar = stab.analyse(sol.nlp, sol.x, sol.p, sol.lam_g)
+    if not (st.model == "planar" and scene is not None and not isinstance(scene, Ring) and not st.contact
+            and not st.end_moment):
+        return planar
+    lateral = analyse_lateral(sol)
+    if not (scene.rod.isotropic and scene.rod.straight):
+        return replace(lateral, in_plane=planar)
+    if lateral.verdict is Verdict.UNSTABLE and planar.verdict is not Verdict.UNSTABLE:
+        return replace(lateral, in_plane=planar,
+                       reason=f"unstable out of the plane (the in-plane verdict is {planar.verdict})")
+    return replace(planar, in_plane=planar)
 
 
 #: a planar point whose lift is not stationary in the framed model beyond this
@@ -344,6 +355,8 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
     if finite:
         shape = level_shape(scene, st, nlp, p, x, post.x0)
         X, frames, theta = shape.X, shape.frames, shape.theta
+        if status.success and not (np.all(np.isfinite(X)) and np.all(np.isfinite(frames))):
+            status = make_status("invalid_number", "the nodes or frames are not finite", status.ipopt)
         reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L, shape.state.spin)
         E_b, E_t, W = post.bending, post.twist, post.work
         contact = contact_of(scene, st, nlp, X, post.g, lam_g, B, L)

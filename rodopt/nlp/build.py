@@ -186,6 +186,20 @@ def edge_directions(st: Structure, V: dict, P: dict) -> Directions:
     return out
 
 
+def unit_directions(st: Structure, dirs: Directions, P: dict) -> Directions:
+    """The directions with unit tangents and unit directors ⟂ them (what the result
+    reports), for evaluating the energy of the returned shape."""
+    fixed_a, fixed_b = st.fixed_edges
+    Tf = dirs.Tf / ca.repmat(ca.sqrt(ca.sum1(dirs.Tf * dirs.Tf)), 3, 1)
+    T = ca.horzcat(*([P["tan_s"]] if fixed_a else []), Tf, *([P["tan_e"]] if fixed_b else []))
+    out = Directions(T=T, cos_int=ca.sum1(T[:, :-1] * T[:, 1:]), Tf=Tf)
+    if dirs.Df is not None:
+        Df = dirs.Df - ca.repmat(ca.sum1(dirs.Df * Tf), 3, 1) * Tf
+        out.Df = Df / ca.repmat(ca.sqrt(ca.sum1(Df * Df)), 3, 1)
+        out.D = ca.horzcat(*([P["nor_s"]] if fixed_a else []), out.Df, *([P["nor_e"]] if fixed_b else []))
+    return out
+
+
 def edge_lengths(st: Structure, V: dict) -> tuple:
     """``(r, λ)``: edge lengths (1 × N; numpy constants with equal edges, so the weights
     fold into the graph) and the length ratio λ = ℓ/L (a variable in penalty mode)."""
@@ -534,6 +548,11 @@ class RodNLP:
         # everything a Result needs after the solve, in one call: energies, work, first
         # node, constraint values, ∂L/∂p (the reactions) and ∇ₓL (rodopt's own check of
         # stationarity); one flat output, so a single DM → numpy conversion per call
+        # the reported energies are those of the returned shape: with unit-vector variables
+        # the tangents are unit only to the solver's tolerance, and (1 − t·t') carries
+        # that error times N² (a straight rod's bending energy came out −1e-8)
+        if st.model != "planar":
+            E_bend, E_twist = elastic_energy(st, V, P, unit_directions(st, dirs, P), r, ratio, K)
         outs = [E_bend, E_twist, W, x0, self.g, ca.gradient(self.lagrangian, p),
                 ca.gradient(self.lagrangian, self.x)]
         self.post_sizes = [int(o.numel()) if hasattr(o, "numel") else 1 for o in outs]

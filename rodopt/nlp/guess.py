@@ -225,6 +225,8 @@ def initial_state(scene: Scene, N: int, initial=None, equal: bool = True,
                              f"positions of shape ({N + 1}, 3); it gave: {exc}") from None
     else:
         try:
+            if np.iscomplexobj(initial):
+                raise TypeError("complex")
             P = np.asarray(initial, dtype=float)
         except (TypeError, ValueError):
             P = None
@@ -320,7 +322,14 @@ def ring_state(ring: Ring, N: int, initial=None) -> EdgeState:
     (N+1, 3) with x_N = x_0) with the twist ``turns`` spread uniformly, edge 1 untwisted."""
     L = ring.rod.length
     X0, _ = ring.polygon(N)
-    X = X0 if initial is None or isinstance(initial, (Result, Solution)) else np.asarray(initial, dtype=float)
+    if initial is None or isinstance(initial, (Result, Solution)):
+        X = X0
+    else:
+        try:
+            X = np.asarray(initial, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"initial for a Ring must be an (N+1, 3) = ({N + 1}, 3) array of node positions, "
+                             f"got {type(initial).__name__}") from None
     if X.shape != (N + 1, 3):
         raise ValueError(f"initial for a Ring must have shape (N+1, 3) = ({N + 1}, 3), got {X.shape}")
     X = X / L

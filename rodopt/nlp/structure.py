@@ -262,6 +262,9 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         return st
     if clamp is not None:
         choice("clamp", clamp, CLAMP_FORMS)
+    if isinstance(scene.start, Free) and scene.start.moment != 0.0:
+        raise ValueError("Scene.start.moment: an end moment is supported at the end only (Scene.end = "
+                         "Free(moment=...)); reverse the rod so that the free end comes last")
     auto = classify(scene)
     if model is None:
         model = auto
@@ -300,6 +303,9 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         contact=tuple(contact_kind(o) for o in scene.obstacles), self_pairs=tuple(self_pairs),
         self_contact=scene.self_contact,
         **interior_points(scene, int(N), length_mode))
+    if structure.end_moment and model != "planar":
+        raise ValueError(f"model={model!r} cannot carry Free.moment: an end moment is a planar load (a dead "
+                         "moment in 3D is not conservative); solve it in the planar model")
     if N < structure.minimum_edges():
         raise ValueError(f"N must be >= {structure.minimum_edges()} for these supports "
                          f"({structure.start}/{structure.end}, clamp forms "
