@@ -268,3 +268,17 @@ def test_convergence_study_follows_one_branch():
     table = convergence_table(rec, [247, 494])
     assert rec.seen[0] is None and isinstance(rec.seen[1], R.Result)
     assert all(s == "converged" for s in table.statuses)
+
+
+def test_richardson_never_extrapolates_an_elastic_energy_below_zero():
+    """Found by the long fuzz run: at N = 3 the levels are too coarse and the extrapolated
+    twist energy came out −9e-6 ("converged").  Elastic energies are ≥ 0, so that is not
+    an extrapolation in the asymptotic range: not a success."""
+    scene = R.Scene(R.Rod(1.000000137244776, 0.19790724755506608, 0.4303219774414973),
+                    R.Clamp(position=(0.08767178583230197, 0.0, 0.5929900813847797),
+                            tangent=(-0.4161468365471424, 0.9092974268256817, 0.0), turns=-0.31348653671680393),
+                    R.Clamp(position=(0.1607327131417969, 0.039913366499473274, 0.565506156876434),
+                            tangent=(1.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), form="edge"),
+                    loads=(R.UniformLoad((0.1979071660698809, 0.0, 0.0)),))
+    res = R.solve(scene, 3, richardson=2)
+    assert not res.success and "too coarse to extrapolate" in res.message

@@ -183,6 +183,12 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     Er, dE = combine([(q.bending + q.twist - q.work) * scale for q in posts])
     Ebr, _ = combine([q.bending * scale for q in posts])
     Etr, _ = combine([q.twist * scale for q in posts])
+    if min(Ebr, Etr) < -1e-9 * scale * max(1.0, abs(Er) / scale):
+        # elastic energies are ≥ 0: an extrapolation below zero is outside the asymptotic range
+        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
+                        make_status("not_asymptotic", f"extrapolated bending {Ebr:.3g}, twist {Etr:.3g}",
+                                    status.ipopt), ipstats, timing, post=posts[0],
+                        message=f"richardson levels N = {levels}")
     Dr, dD = combine([q.dLdp for q in posts])
     reactions = reactions_of(scene, p, Dr, B, L, shapes[0].state.spin)
     corr = reactions_of(scene, p, dD, B, L, shapes[0].state.spin)

@@ -19,6 +19,8 @@ _ADVICE = {
                        "own scaling (the residual of the equilibrium equations is not small against "
                        "the forces acting; rodopt.nlp.assemble.STATIONARITY_RTOL): tighten tol; "
                        "reported as status 'inaccurate'"),
+    "not_asymptotic": ("the Richardson levels are too coarse to extrapolate (an extrapolated elastic "
+                       "energy, which cannot be negative, is): refine N; reported as status 'inaccurate'"),
     "mixed_branches": ("the Richardson levels converged to different equilibria (their difference "
                        "is not the O(h²) of one branch), so no extrapolation is made: solve without "
                        "richardson, refine N, or start from a solution of the branch you want "
