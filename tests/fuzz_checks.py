@@ -47,6 +47,11 @@ BRANCH_FACTOR = 10.0
 #: 1e-3 L; an energy lower by 1e-8 of the energy scale is 100× what ENERGY_RTOL allows
 PERTURB = 1e-3          # × L
 RETURN_TOL = 1e-4       # × L, max node distance after the re-solve
+#: along a soft mode of reduced eigenvalue λ (nondimensional) IPOPT's stopping test
+#: (gradient ≈ λδ below its residual, ~1e-8 here) leaves the re-solve δ ≈ 1e-8/λ from the
+#: minimum; the allowed distance is that when it exceeds RETURN_TOL (the energy check,
+#: no lower energy nearby, stays strict)
+SOFT_RESIDUAL = 3e-8
 ENERGY_DROP_RTOL = 1e-8  # × energy scale
 
 
@@ -899,7 +904,7 @@ def _perturb(scene, spec, res, sc: Scales, rec: Recorder, code: str) -> None:
              f"res2 = R.solve(scene, N={N}, initial=fuzz_checks.perturbed_start(res, d, {PERTURB}*{sc.L!r}))")
     if drop > ENERGY_DROP_RTOL * sc.energy:
         rec.fail("stable verdict but a nearby lower energy", detail, pcode)
-    elif dist > RETURN_TOL * sc.L:
+    elif dist > max(RETURN_TOL, SOFT_RESIDUAL / max(lam, 1e-300)) * sc.L:
         rec.fail("stable verdict but the perturbed solve lands elsewhere", detail, pcode)
     else:
         rec.count("stable: returns after perturbation")
