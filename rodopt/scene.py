@@ -149,6 +149,43 @@ class Rod:
         return np.vstack([kk, tau[None, :]])
 
     @classmethod
+    def rectangular(cls, length: float, width: float, thickness: float, youngs_modulus: float,
+                    poisson_ratio: float = 0.3) -> "Rod":
+        """A solid rectangular strip: width along d2, thickness along d3, so
+        ``B2 = E w t³/12`` (about d2: the weak axis when t < w), ``B3 = E t w³/12``, and
+        ``C = G J`` with Saint-Venant's torsion constant of a rectangle (long side ``b``,
+        short side ``c``; Timoshenko & Goodier §109):
+        ``J = b c³ [1/3 − (64/π⁵)(c/b) Σ_{n odd} tanh(nπb/2c)/n⁵]``, the series summed
+        until its terms are below 1e-16 of the sum (J = 0.140577 a⁴ for a square).
+
+        Parameters
+        ----------
+        length, width, thickness : float
+            In m.
+        youngs_modulus : float
+            ``E`` in Pa.
+        poisson_ratio : float
+            ``ν`` in (-1, 0.5].
+        """
+        w = finite_scalar("width", width, positive=True)
+        t = finite_scalar("thickness", thickness, positive=True)
+        e = finite_scalar("youngs_modulus", youngs_modulus, positive=True)
+        nu = finite_scalar("poisson_ratio", poisson_ratio)
+        if not -1.0 < nu <= 0.5:
+            raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
+        b, c = max(w, t), min(w, t)
+        total, n = 0.0, 1
+        while True:
+            term = math.tanh(n * math.pi * b / (2.0 * c)) / n**5
+            total += term
+            if term < 1e-16 * total:
+                break
+            n += 2
+        J = b * c**3 * (1.0 / 3.0 - 64.0 / math.pi**5 * (c / b) * total)
+        G = e / (2.0 * (1.0 + nu))
+        return cls(length=length, bending=(e * w * t**3 / 12.0, e * t * w**3 / 12.0), twisting=G * J)
+
+    @classmethod
     def circular(cls, length: float, radius: float, youngs_modulus: float,
                  poisson_ratio: float = 0.3) -> "Rod":
         """A solid circular wire: ``B = E π r⁴/4``, ``C = G π r⁴/2`` with ``G = E/(2(1+ν))``,

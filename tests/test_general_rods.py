@@ -263,3 +263,34 @@ def test_torque_controlled_greenhill_threshold(T):
         sc = R.Scene(R.Rod(), R.Clamp(), R.Clamp(position=(1, 0, 0), slide=(1, 0, 0), force=(T, 0, 0), torque=f * Mc))
         res = R.solve(sc, 80)
         assert res.success and res.stability.verdict == verdict
+
+
+def test_rectangular_section():
+    """Saint-Venant's torsion constant of a rectangle: 0.1406 a⁴ for a square (Timoshenko
+    & Goodier's table, 4 digits), and b c³ (1/3 − 0.210083 c/b) for a thin strip (the
+    series with tanh → 1: (64/π⁵)(1 − 2⁻⁵) ζ(5) = 0.210083); bending stiffnesses about the
+    width and thickness directions."""
+    E, nu = 2.0, 0.0  # G = 1: twisting = J
+    sq = R.Rod.rectangular(1.0, 1.0, 1.0, E, nu)
+    assert sq.twisting == pytest.approx(0.1406, abs=5e-5) and sq.isotropic
+    strip = R.Rod.rectangular(1.0, 200.0, 1.0, E, nu)
+    assert strip.twisting == pytest.approx(200.0 * (1 / 3 - 0.210083 / 200.0), rel=1e-6)
+    assert strip.B2 == pytest.approx(E * 200.0 / 12.0) and strip.B3 == pytest.approx(E * 200.0**3 / 12.0)
+    with pytest.raises(ValueError, match=r"thickness must be > 0"):
+        R.Rod.rectangular(1.0, 1.0, 0.0, E)
+
+
+def test_natural_curvature_varying_along_the_rod():
+    """κ̂(s) = 3s (a clothoid rest shape) under a tip load: the reference is solve_bvp on
+    θ' = κ̂(s) + m/B (rodopt.references.precurved_cantilever with the same callable);
+    the tip converges at second order."""
+    import rodopt.references as ref
+    kappa = lambda s: 3.0 * np.asarray(s)  # noqa: E731
+    exact = ref.precurved_cantilever(kappa, 2.0).tip
+    rod = R.Rod(natural_curvature=lambda s: np.column_stack([kappa(s), np.zeros_like(s)]))
+    Ns, errs = (20, 40, 80), []
+    for N in Ns:
+        res = R.solve(R.Scene(rod, R.Clamp(), R.Free(force=(0, -2, 0))), N)
+        assert res.success and res.stats.model == "planar"
+        errs.append(np.linalg.norm(res.tip - exact))
+    assert _order(errs, Ns) == pytest.approx(2.0, abs=0.15)
