@@ -63,6 +63,15 @@ def _natural_twist(value, L: float):
     return finite_scalar("Rod.natural_twist", value)
 
 
+def _elastic_moduli(youngs_modulus: float, poisson_ratio: float) -> tuple[float, float]:
+    """``(E, G)`` with ``G = E/(2(1+ν))``, checked: E > 0, ν in (−1, 0.5]."""
+    e = finite_scalar("youngs_modulus", youngs_modulus, positive=True)
+    nu = finite_scalar("poisson_ratio", poisson_ratio)
+    if not -1.0 < nu <= 0.5:
+        raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
+    return e, e / (2.0 * (1.0 + nu))
+
+
 @dataclass(frozen=True)
 class Rod:
     """An inextensible, unshearable rod, possibly anisotropic and naturally curved.
@@ -169,10 +178,7 @@ class Rod:
         """
         w = finite_scalar("width", width, positive=True)
         t = finite_scalar("thickness", thickness, positive=True)
-        e = finite_scalar("youngs_modulus", youngs_modulus, positive=True)
-        nu = finite_scalar("poisson_ratio", poisson_ratio)
-        if not -1.0 < nu <= 0.5:
-            raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
+        e, G = _elastic_moduli(youngs_modulus, poisson_ratio)
         b, c = max(w, t), min(w, t)
         total, n = 0.0, 1
         while True:
@@ -182,7 +188,6 @@ class Rod:
                 break
             n += 2
         J = b * c**3 * (1.0 / 3.0 - 64.0 / math.pi**5 * (c / b) * total)
-        G = e / (2.0 * (1.0 + nu))
         return cls(length=length, bending=(e * w * t**3 / 12.0, e * t * w**3 / 12.0), twisting=G * J)
 
     @classmethod
@@ -201,13 +206,10 @@ class Rod:
             ``ν`` in (-1, 0.5].
         """
         r = finite_scalar("radius", radius, positive=True)
-        e = finite_scalar("youngs_modulus", youngs_modulus, positive=True)
-        nu = finite_scalar("poisson_ratio", poisson_ratio)
-        if not -1.0 < nu <= 0.5:
-            raise ValueError(f"poisson_ratio must be in (-1, 0.5], got {nu}")
+        e, G = _elastic_moduli(youngs_modulus, poisson_ratio)
         try:
             inertia = math.pi * r**4 / 4.0
-            B, C = e * inertia, e / (2.0 * (1.0 + nu)) * 2.0 * inertia
+            B, C = e * inertia, G * 2.0 * inertia
         except OverflowError:
             raise ValueError(f"Rod.circular: E·πr⁴/4 overflows for radius={r!r}, "
                              f"youngs_modulus={e!r}; use consistent smaller units") from None
