@@ -1,4 +1,4 @@
-"""Command line: ``rodopt list | solve | convergence | plot | export | study``.
+"""Command line: ``rodopt list | solve | convergence | plot | export | study | sweep``.
 
 Exit codes: 0 success, 1 a solve did not converge, 2 bad input (a one-line message on
 stderr naming the file or option, never a traceback). ``plot`` and ``export`` still write
@@ -61,6 +61,14 @@ EXAMPLES = {
               "in a source checkout, the benchmark scripts write into results/ themselves:\n"
               "  python benchmarks/hard_cases.py\n"
               "  python benchmarks/peer_pyelastica.py --out results/peer-pyelastica.json  # read by study\n"),
+    "sweep": ("examples:\n"
+              "  rodopt sweep cantilever-tip-load --set alpha=0:10:101 --set angle=-90,-120 --out alpha.parquet\n"
+              "  rodopt sweep euler-pinned --set delta=0.05:0.6:56 --N 100 --out strut.csv \\\n"
+              "      --plot strut.png --y start_fx\n"
+              "  rodopt sweep cantilever-tip-load --set alpha=0.5:10:40 --set angle=-180:0:37 --out map.csv \\\n"
+              "      --map map.png\n"
+              "  rodopt sweep cantilever-tip-load --set alpha=0:10:1001 --out a.parquet --scheduler tcp://host:8786\n"
+              "the same command again resumes (finished points are kept in OUT.parts/); --fresh starts afresh\n"),
     "export": ("examples:\n  rodopt export cantilever-tip-load --out shape.csv\n"
                "  rodopt export euler-clamped --N 400 --out strut.vtp     # open in ParaView\n"
                "  rodopt export euler-pinned --set delta=0.5 --out strut.npz --json\n"),
@@ -303,6 +311,135 @@ def cmd_study(args) -> int:
     return 0
 
 
+SWEEP_HELP = ("Solves the problem at every point of the grid given by --set: NAME=START:STOP:COUNT (COUNT "
+              "values from START to STOP), NAME=V1,V2,... (a list) or NAME=V (a fixed value); several swept "
+              "parameters make the Cartesian product. Points are solved along the lines of the first parameter, "
+              "each warm-started from its neighbour, in chunks on local processes (--workers, default all "
+              "cores) or on a Dask cluster (--scheduler). Each finished chunk is written to OUT.parts/ at once; "
+              "the same command again resumes (finished points skipped), --fresh starts afresh.",
+              "The table (.parquet or .csv) has a row per point: parameters, status, energy, tip, reactions, "
+              "stability verdict and smallest eigenvalue, iterations, times, the point it was started from.",
+              "Exit codes: 0 every point converged, 1 the sweep completed but some points did not (their rows "
+              "say why), 2 bad input, 130 interrupted (finished points kept: run again to resume).")
+SWEEP_FORMATS = ("parquet", "csv")
+#: columns --y accepts before the sweep has run (reaction columns are SUPPORT_fx ... _mz)
+SWEEP_COLUMNS = ("energy", "tip_x", "tip_y", "tip_z", "smallest_eigenvalue", "iterations", "attempts",
+                 "ipopt_seconds", "build_seconds", "seconds")
+
+
+def _parse_grid(items: Optional[list]) -> tuple:
+    """``(grid, fixed)`` of the ``--set`` items of ``sweep``: swept values (two or more)
+    and fixed overrides; ``ValueError`` naming the item."""
+    grid, fixed = {}, {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set expects NAME=VALUES, got {item!r}")
+        k, v = (t.strip() for t in item.split("=", 1))
+        if not k:
+            raise ValueError(f"--set {item!r}: no parameter name before '='")
+        if k in grid or k in fixed:
+            raise ValueError(f"--set {k}: given twice")
+        try:
+            if ":" in v:
+                parts = v.split(":")
+                if len(parts) != 3:
+                    raise ValueError("expected START:STOP:COUNT")
+                a, b = float(parts[0]), float(parts[1])
+                try:
+                    n = int(parts[2])
+                except ValueError:
+                    raise ValueError(f"COUNT must be an integer >= 2, got {parts[2]!r}") from None
+                if n < 2:
+                    raise ValueError(f"COUNT must be an integer >= 2, got {n}")
+                values = np.linspace(a, b, n).tolist()
+            else:
+                values = [float(x) for x in v.split(",")]
+        except ValueError as exc:
+            msg = str(exc)
+            if msg.startswith("could not convert"):
+                msg = "expected numbers: START:STOP:COUNT, V1,V2,... or V"
+            raise ValueError(f"--set {k}={v}: {msg}") from None
+        if not all(np.isfinite(values)):
+            raise ValueError(f"--set {k}={v}: values must be finite")
+        if len(values) == 1:
+            fixed[k] = values[0]
+        else:
+            grid[k] = values
+    return grid, fixed
+
+
+def cmd_sweep(args) -> int:
+    from collections import Counter
+
+    from rodopt.problems.registry import load_problem
+    grid, fixed = _parse_grid(args.set)
+    if not grid:
+        raise ValueError("sweep: give at least one swept parameter, --set NAME=START:STOP:COUNT or "
+                         "--set NAME=V1,V2,... (two or more values)")
+    _check_out(args.out, SWEEP_FORMATS, "--out")
+    for opt, path in (("--plot", args.plot), ("--map", args.map)):
+        if path:
+            _check_out(path, FIGURE_FORMATS, opt)
+    for opt, v in (("--workers", args.workers), ("--chunk-size", args.chunk_size)):
+        if v is not None and v < 1:
+            raise ValueError(f"{opt} must be >= 1, got {v}")
+    if args.x is not None and args.x not in grid:
+        raise ValueError(f"--x {args.x!r}: not a swept parameter (swept: {', '.join(grid)})")
+    if args.map and len(grid) != 2:
+        raise ValueError(f"--map needs exactly two swept parameters, got {len(grid)} ({', '.join(grid)})")
+    if args.plot and args.y not in SWEEP_COLUMNS and args.y.rsplit("_", 1)[-1] not in (
+            "fx", "fy", "fz", "mx", "my", "mz"):
+        raise ValueError(f"--y {args.y!r}: expected one of {', '.join(SWEEP_COLUMNS)} or a reaction "
+                         "column SUPPORT_fx ... SUPPORT_mz (e.g. start_fy)")
+    prob = load_problem(args.name, **fixed)
+    try:
+        table = prob.sweep(grid, args.N, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                           chunk_size=args.chunk_size, stability=not args.no_stability, resume=not args.fresh,
+                           progress=not args.json, **_solve_options(args))
+    except ImportError as exc:  # an optional dependency of sweeps is missing
+        raise ValueError(str(exc)) from None
+    attrs = table.attrs
+    statuses = Counter(table["status"])
+    verdicts = Counter(table.loc[table["success"], "stability"])
+    ok = int(table["success"].sum())
+    rate = len(table) / attrs["seconds"] if attrs["seconds"] > 0 else float("nan")
+    written = [args.out]
+    x = args.x or next(iter(grid))
+    if args.plot:
+        from rodopt.report.sweep_plot import plot_sweep
+        if args.y not in table.columns:
+            raise ValueError(f"--y {args.y!r}: not a column of the table (columns: {', '.join(table.columns)})")
+        _write(lambda t, path: plot_sweep(t, x, args.y, path, title=f"{prob.name}: {args.y} against {x}"),
+               args.plot, table)
+        written.append(args.plot)
+    if args.map:
+        from rodopt.report.sweep_plot import plot_sweep_map
+        a, b = (x, *[k for k in grid if k != x])
+        _write(lambda t, path: plot_sweep_map(t, a, b, path, title=f"{prob.name}: stability over {a} and {b}"),
+               args.map, table)
+        written.append(args.map)
+    if args.json:
+        print(json.dumps({"problem": prob.name, "out": args.out, "complete": attrs["complete"],
+                          "points": attrs["points"], "finished": len(table), "converged": ok,
+                          "statuses": dict(statuses), "stability": dict(verdicts),
+                          "seconds": attrs["seconds"], "points_per_second": rate, "runner": attrs["runner"],
+                          "written": written}, indent=2))
+    else:
+        axes = ", ".join(f"{k} {min(v):g}..{max(v):g} ({len(v)})" for k, v in grid.items())
+        print(f"{prob.name}: {attrs['points']} points ({axes}) on {attrs['runner']} in "
+              f"{attrs['seconds']:.1f} s ({rate:.0f} points/s)")
+        print(f"  converged  {ok} of {len(table)}" + "".join(
+            f", {s} {n}" for s, n in sorted(statuses.items()) if s != "converged"))
+        if verdicts:
+            print("  stability  " + ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())))
+        print(f"  wrote      {', '.join(written)} (checkpoints in {args.out}.parts/)")
+    if not attrs["complete"]:
+        print(f"rodopt: interrupted: {len(table)} of {attrs['points']} points kept in {args.out}; "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
+    return 0 if ok == len(table) else 1
+
+
 def _para(*texts: str) -> str:
     """Paragraphs for a (raw) description, wrapped to the terminal's usual width."""
     return "\n\n".join(textwrap.fill(t, 79) for t in texts)
@@ -389,6 +526,27 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="fewer N and no reports (smoke run)")
     s.add_argument("--repeat", type=int, default=7, help="repetitions per timing (median)")
     s.set_defaults(func=cmd_study)
+    s = sub.add_parser("sweep", help="solve a named problem over a grid of parameters, in parallel, resumable",
+                       description=_para(*SWEEP_HELP), epilog=EXAMPLES["sweep"], formatter_class=fmt)
+    _problem_arguments(s)
+    s.add_argument("--out", metavar="FILE", required=True,
+                   help="the table, .parquet or .csv (the same --out again resumes the sweep)")
+    where = s.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="K", help="local processes (default: all cores; 1: this process)")
+    where.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler, e.g. tcp://host:8786")
+    s.add_argument("--chunk-size", dest="chunk_size", type=int, metavar="K",
+                   help="points per task (default: from the time of the first point and the overhead of a task)")
+    s.add_argument("--fresh", action="store_true", help="discard the checkpoints of an earlier sweep to --out")
+    s.add_argument("--no-stability", dest="no_stability", action="store_true",
+                   help="skip the stability verdicts (faster)")
+    s.add_argument("--plot", metavar="FILE", help="also draw --y against the first swept parameter (--x), "
+                   "stable solid, unstable dashed, failed points marked")
+    s.add_argument("--map", metavar="FILE", help="also draw the stable/unstable/failed regions over the two "
+                   "swept parameters")
+    s.add_argument("--x", metavar="PARAM", help="the swept parameter on the x axis (default: the first)")
+    s.add_argument("--y", metavar="COLUMN", default="energy", help="the column --plot draws (default energy)")
+    _common(s)
+    s.set_defaults(func=cmd_sweep)
     return p
 
 

@@ -13,7 +13,7 @@ from rodopt.cli import build_parser, main
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "my-problem.toml"
 N = 30
-COMMANDS = ("list", "solve", "convergence", "plot", "export", "study")
+COMMANDS = ("list", "solve", "convergence", "plot", "export", "study", "sweep")
 HARD = ('description = "x"\n[end]\ntype = "free"\nforce = [0, -50, 0]\n'
         '[solve]\nmax_iter = 1\n')
 

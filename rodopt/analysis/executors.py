@@ -1,0 +1,209 @@
+"""Where the chunks of a sweep run: in this process, in a pool of local processes
+(``concurrent.futures.ProcessPoolExecutor``), or on a Dask cluster (a
+``distributed.Client``'s ``concurrent.futures`` executor).  All three are driven
+through the ``concurrent.futures`` interface; this module only opens them, tells a lost
+worker from an error, and closes them.  Nothing here is imported by ``import rodopt``:
+``concurrent.futures.process`` and ``distributed`` load when a sweep opens a runner.
+
+A pool of local processes is created with the platform's default start method (fork on
+Linux with Python < 3.14): the workers inherit the NLPs the sweep's driver has built
+(and freeze them out of their garbage collector, see ``_worker_init``).
+With spawn or forkserver (macOS, Windows, Python ≥ 3.14), a script that calls
+``rodopt.sweep`` must guard it with ``if __name__ == "__main__":``.  Workers ignore
+SIGINT: Ctrl-C interrupts the driver, which stops them.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import gc
+import os
+import pickle
+import signal
+from typing import Any, Callable, Optional
+
+#: chunks kept queued per worker, so that none waits for the driver
+QUEUED_PER_WORKER = 2
+#: seconds to wait for a Dask scheduler given by address
+CONNECT_TIMEOUT = 10
+#: overhead of a task, seconds (measured by benchmarks/sweep_scaling.py on 2 cores:
+#: 1.4 ms for a local process pool, 9–10 ms for a Dask LocalCluster); sizes the chunks
+TASK_SECONDS = {"inline": 0.0, "processes": 0.0015, "dask": 0.010}
+
+
+class InlineExecutor(cf.Executor):
+    """Runs each task at ``submit``, in this process (``workers=1``): no pickling, so a
+    lambda or a closure is a valid ``make_scene``.  ``KeyboardInterrupt`` propagates."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as exc:  # noqa: BLE001 - delivered through the future, as a pool would
+            future.set_exception(exc)
+        return future
+
+
+def _worker_init() -> None:
+    """Runs in each pool worker: Ctrl-C is the driver's to handle; and what the worker
+    inherited from a forked driver is frozen out of its garbage collector, whose passes
+    would otherwise write to, and so copy, the driver's memory page by page (measured: a
+    point 10–15 % slower in a forked worker than in the driver without this)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    gc.freeze()
+
+
+def local_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def is_dask_client(obj) -> bool:
+    """Whether ``obj`` looks like a ``distributed.Client`` (duck-typed: distributed need
+    not be installed to run a local sweep)."""
+    return hasattr(obj, "get_executor") and hasattr(obj, "nthreads") and hasattr(obj, "submit")
+
+
+class Runner:
+    """An executor with what the sweep needs around it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"inline"``, ``"processes"`` or ``"dask"``.
+    workers : int
+        Tasks that run at once.
+    window : int
+        Tasks kept submitted at once.
+    generation : int
+        Incremented when a broken process pool is replaced.
+    task_seconds : float
+        Overhead of a task (``TASK_SECONDS``).
+    """
+
+    def __init__(self, kind: str, workers: int, make: Callable[[], cf.Executor],
+                 close: Optional[Callable[[], None]] = None, description: str = "") -> None:
+        self.kind, self.workers, self._make, self._close = kind, workers, make, close
+        self.window = 1 if kind == "inline" else QUEUED_PER_WORKER * workers
+        self.generation = 0
+        self.task_seconds = TASK_SECONDS[kind]
+        self.description = description or kind
+        self.executor = make()
+
+    def submit(self, fn, arg) -> tuple:
+        """``(future, generation)`` of ``fn(arg)``."""
+        return self.executor.submit(fn, arg), self.generation
+
+    def lost(self, exc: BaseException, generation: int) -> bool:
+        """Whether ``exc`` (a task's exception) says the worker was lost rather than the
+        task failing; a broken process pool is replaced (once per generation)."""
+        from concurrent.futures.process import BrokenProcessPool
+        if isinstance(exc, BrokenProcessPool):
+            if generation == self.generation:
+                self.executor.shutdown(wait=False, cancel_futures=True)
+                self.executor = self._make()
+                self.generation += 1
+            return True
+        return type(exc).__name__ in ("KilledWorker", "CommClosedError", "CancelledError")
+
+    def abort(self) -> None:
+        """Stop now (interrupt): queued tasks cancelled, running local workers killed."""
+        ex = self.executor
+        if isinstance(ex, cf.ProcessPoolExecutor):
+            kill = getattr(ex, "terminate_workers", None)  # Python >= 3.14
+            procs = list((getattr(ex, "_processes", None) or {}).values())  # before shutdown drops it
+            ex.shutdown(wait=False, cancel_futures=True)
+            if kill is not None:
+                kill()
+            else:
+                for proc in procs:
+                    proc.terminate()
+                for proc in procs:
+                    proc.join(timeout=2)
+                    if proc.is_alive():
+                        proc.kill()
+        else:
+            ex.shutdown(wait=False)
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=True)
+        self.close_client()
+
+    def close_client(self) -> None:
+        """Close what the runner opened (a Dask client it connected; never the user's)."""
+        if self._close is not None:
+            self._close()
+            self._close = None
+
+
+def check_picklable(what: str, obj: Any, kind: str) -> None:
+    """``ValueError`` if ``obj`` cannot be sent to the workers of ``kind``."""
+    if kind == "inline":
+        return
+    if kind == "dask":
+        try:
+            import cloudpickle
+            cloudpickle.dumps(obj)
+            return
+        except Exception as exc:  # noqa: BLE001
+            raise ValueError(f"{what} cannot be sent to the Dask workers: {exc}") from None
+    try:
+        pickle.dumps(obj)
+    except Exception as exc:  # noqa: BLE001 - pickle raises several types
+        raise ValueError(f"{what} cannot be sent to worker processes ({type(exc).__name__}: {exc}); "
+                         "use a module-level function or a functools.partial of one, "
+                         "or workers=1 to run in this process") from None
+
+
+def open_runner(workers: Optional[int] = None, scheduler=None) -> Runner:
+    """The runner of a sweep.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local worker processes (default: every core this process may use); 1 runs in
+        this process.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler's address (``"tcp://host:8786"``; the client is closed with the
+        runner) or a ``Client`` (left open).  Excludes ``workers``.
+    """
+    if scheduler is not None:
+        if workers is not None:
+            raise ValueError("give workers (local processes) or scheduler (Dask), not both")
+        return _dask_runner(scheduler)
+    if workers is None:
+        workers = local_cores()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if workers == 1:
+        return Runner("inline", 1, InlineExecutor, description="this process")
+    return Runner("processes", workers,
+                  lambda: cf.ProcessPoolExecutor(max_workers=workers, initializer=_worker_init),
+                  description=f"{workers} local processes")
+
+
+def _dask_runner(scheduler) -> Runner:
+    owned = None
+    if isinstance(scheduler, str):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ImportError("scheduler: a Dask cluster needs dask.distributed: "
+                              "pip install 'rodopt[sweep]'") from None
+        try:
+            owned = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ValueError(f"scheduler {scheduler!r}: cannot connect: {exc}") from None
+        client = owned
+    elif is_dask_client(scheduler):
+        client = scheduler
+    else:
+        raise ValueError(f"scheduler must be an address ('tcp://host:8786') or a distributed.Client, "
+                         f"got {type(scheduler).__name__}")
+    threads = sum(client.nthreads().values()) or 1
+    where = getattr(getattr(client, "scheduler", None), "address", None) or str(scheduler)
+    return Runner("dask", threads, lambda: client.get_executor(pure=False),
+                  close=owned.close if owned is not None else None,
+                  description=f"Dask at {where} ({threads} threads)")

@@ -1,0 +1,797 @@
+"""Parameter sweeps: one equilibrium per point of a grid of scene parameters, solved
+along the grid's lines with warm starts, in chunks on an executor, every finished chunk
+checkpointed to disk, returned as a table (a pandas ``DataFrame``, one row per point).
+
+**Order and warm starts.**  A dict grid ``{"alpha": [...], "angle": [...]}`` is the
+Cartesian product; its *lines* run along one parameter (``along``, default the first)
+with the others fixed.  A chunk is a piece of a line, or several whole lines walked as a
+snake (the next line backwards, so consecutive points stay neighbours).  Each point is
+started from a secant predictor of the two points before it on its line (the exact NLP
+variables extrapolated, as ``continuation`` does), else from the nearest converged point
+of its chunk; if that solve fails it is retried from the nearest converged neighbour,
+then from the default start.  The first point of a chunk starts from the default (or
+``initial``), so splitting a line into chunks can land it on another branch where the
+default start does: give ``chunk_size`` ≥ the line's length to keep whole lines.
+
+**Nothing lost.**  With ``out``, the rows of each finished chunk are written atomically
+(temporary file and ``os.replace``) to ``OUT.parts/``, next to a manifest of the sweep
+(grid, N, options); the table itself (``.parquet`` or ``.csv``) is written when the
+sweep ends.  Running the same sweep again with the same ``out`` resumes: finished points
+are skipped, the points of chunks that never finished (a worker killed, an interrupt)
+are solved.  A point that did not converge is a finished point: a row with its status.
+
+**Layers.**  The checkpoint writer lives here, not in ``rodopt.report.atomic``: the
+checkpoints are part of the computation (what resuming reads back), and the analysis
+layer may not import the report layer above it.  pandas, pyarrow and dask are imported
+when a sweep runs, never by ``import rodopt``.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import os
+import socket
+import sys
+import tempfile
+import time
+from collections import Counter, deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from rodopt.result import Solution
+from rodopt.scene import Ring, Scene
+from rodopt.solve import solve
+
+#: table formats, by the suffix of ``out``
+FORMATS = ("parquet", "csv")
+#: how a point was started: the secant predictor, a converged neighbour's exact variables,
+#: the default (or the user's ``initial``)
+STARTS = ("secant", "neighbour", "default")
+#: ``predictor`` choices: extrapolate the last two points, or restart from the last one
+PREDICTORS = ("secant", "previous")
+#: default chunk sizes stay within these bounds (see ``default_chunk_size``) ...
+CHUNK_BOUNDS = (4, 250)
+#: ... and below this many seconds of work
+CHUNK_SECONDS = 30.0
+#: converged results a chunk keeps for warm starts (memory: N = 1e5 is MBs per result)
+KEEP_RESULTS = 8
+#: the driver refuses the sweep as bad input if the scenes or solves of this many first
+#: points are all refused (ValueError); otherwise refused points are rows (status error)
+PROBE_POINTS = 25
+#: BLAS threads per worker while a chunk runs (see ``blas_limit``)
+BLAS_THREADS = 1
+#: reaction components in the table, per support
+COMPONENTS = ("fx", "fy", "fz", "mx", "my", "mz")
+#: the columns before the parameters and after them (reaction columns go between)
+HEAD = ("point", "line", "chunk")
+BODY = ("status", "success", "energy", "tip_x", "tip_y", "tip_z")
+TAIL = ("stability", "smallest_eigenvalue", "iterations", "attempts", "start", "warm_from",
+        "ipopt_seconds", "build_seconds", "seconds", "N", "model", "worker", "message")
+MANIFEST = "manifest.json"
+#: solve options that do not change a result, left out of the manifest (resuming with
+#: another value is allowed)
+UNKEYED = ("verbose", "jit")
+EXTRA_HINT = "pip install 'rodopt[sweep]'"
+
+
+def require(module: str, what: str):
+    """Import an optional dependency of sweeps or say how to install it."""
+    import importlib
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise ImportError(f"{what} needs {module}: {EXTRA_HINT}") from None
+
+
+# --------------------------------------------------------------------------- the grid
+
+@dataclass(frozen=True)
+class Grid:
+    """The points of a sweep in order.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter names (the table's parameter columns).
+    points : tuple of dict
+        ``name -> value`` of each point; a point's index is its position here.
+    lines : tuple of tuple of int
+        Point indices of each grid line, in the order a line is walked.
+    along : str or None
+        The parameter that varies along a line (None for a list of points).
+    scales : dict
+        ``name -> range`` of each numeric parameter (distances between points).
+    """
+
+    names: tuple
+    points: tuple
+    lines: tuple
+    along: Optional[str]
+    scales: dict
+
+
+def _value(name: str, v):
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, bool) or isinstance(v, str):
+        return v
+    if isinstance(v, (int, float)):
+        if not math.isfinite(v):
+            raise ValueError(f"grid: {name}: values must be finite, got {v!r}")
+        return v
+    raise ValueError(f"grid: {name}: expected numbers (or strings), got {type(v).__name__} {v!r}")
+
+
+def _values(name: str, vs) -> list:
+    if isinstance(vs, (str, bytes)) or np.ndim(vs) == 0:
+        return [_value(name, vs)]
+    out = [_value(name, v) for v in np.asarray(vs, dtype=object).ravel()]
+    if not out:
+        raise ValueError(f"grid: {name}: no values")
+    return out
+
+
+def make_grid(grid, along: Optional[str] = None) -> Grid:
+    """The ``Grid`` of a dict ``name -> values`` (Cartesian product, lines along
+    ``along``, default the first name) or of a list of parameter dicts (one line, in
+    the list's order).  ``ValueError`` naming the field for a malformed grid."""
+    if isinstance(grid, dict):
+        if not grid:
+            raise ValueError("grid: no parameters")
+        names = tuple(grid)
+        for k in names:
+            if not isinstance(k, str) or not k:
+                raise ValueError(f"grid: parameter names must be non-empty strings, got {k!r}")
+        axes = {k: _values(k, grid[k]) for k in names}
+        along = names[0] if along is None else along
+        if along not in axes:
+            raise ValueError(f"along: {along!r} is not a parameter of the grid ({', '.join(names)})")
+        others = [k for k in names if k != along]
+        points, lines = [], []
+        for combo in _product([axes[k] for k in others]):
+            line = []
+            for v in axes[along]:
+                line.append(len(points))
+                points.append({**dict(zip(others, combo)), along: v})
+            lines.append(tuple(line))
+        points = [{k: p[k] for k in names} for p in points]
+    elif isinstance(grid, (list, tuple)):
+        if along is not None:
+            raise ValueError("along: only for a dict grid (a list of points is walked in its order)")
+        if not grid:
+            raise ValueError("grid: no points")
+        if not all(isinstance(p, dict) for p in grid):
+            raise ValueError("grid: a list grid must hold dicts of parameter values")
+        names = tuple(grid[0])
+        if not names:
+            raise ValueError("grid[0]: no parameters")
+        points = []
+        for i, p in enumerate(grid):
+            if tuple(p) != names and set(p) != set(names):
+                raise ValueError(f"grid[{i}]: parameters {sorted(p)} differ from grid[0]'s {sorted(names)}")
+            points.append({k: _value(f"grid[{i}].{k}", p[k]) for k in names})
+        lines = [tuple(range(len(points)))]
+    else:
+        raise ValueError(f"grid: expected a dict name -> values or a list of dicts, got {type(grid).__name__}")
+    for k in names:
+        if k in HEAD + BODY + TAIL or any(k.endswith("_" + c) for c in COMPONENTS):
+            raise ValueError(f"grid: parameter name {k!r} clashes with a column of the table")
+    scales = {}
+    for k in names:
+        vals = [p[k] for p in points]
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            span = max(vals) - min(vals)
+            scales[k] = float(span) if span > 0 else 1.0
+    return Grid(names, tuple(points), tuple(lines), along, scales)
+
+
+def _product(axes):
+    if not axes:
+        yield ()
+        return
+    for v in axes[0]:
+        for rest in _product(axes[1:]):
+            yield (v, *rest)
+
+
+def plan_chunks(grid: Grid, remaining, chunk_size: int) -> list:
+    """The chunks (lists of point indices, in solving order) over the ``remaining``
+    points: the lines cut where points are already done; whole lines grouped into
+    snakes when ``chunk_size`` holds the longest, else each line split evenly."""
+    remaining = set(remaining)
+    segments = []  # (line, run of remaining points)
+    for k, line in enumerate(grid.lines):
+        run = []
+        for i in line:
+            if i in remaining:
+                run.append(i)
+            elif run:
+                segments.append((k, run))
+                run = []
+        if run:
+            segments.append((k, run))
+    if not segments:
+        return []
+    chunks = []
+    if chunk_size >= max(len(s) for _, s in segments):
+        cur, flip, last = [], True, None
+        for k, seg in segments:
+            if cur and len(cur) + len(seg) > chunk_size:
+                chunks.append(cur)
+                cur, last = [], None
+            if k != last:  # a new line: walk it the other way
+                flip, last = (False if not cur else not flip), k
+            cur.extend(reversed(seg) if flip else seg)
+        chunks.append(cur)
+    else:
+        for _, seg in segments:
+            m = -(-len(seg) // chunk_size)
+            cuts = np.linspace(0, len(seg), m + 1).round().astype(int)
+            chunks.extend(seg[a:b] for a, b in zip(cuts[:-1], cuts[1:]) if b > a)
+    return chunks
+
+
+def default_chunk_size(points: int, workers: int, point_seconds: float, task_seconds: float) -> int:
+    """Points per chunk.  With ``n`` points, ``W`` workers, ``t`` seconds a point and
+    ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + c t / 2``
+    (the last: the tail, half a chunk on average), least at ``c = √(2 n o / (W t))``; at
+    most ``n / W`` (every worker gets work), ``CHUNK_SECONDS`` of work (an interrupt or a
+    lost worker costs at most that) and ``CHUNK_BOUNDS``.  In this process (``o = 0``)
+    chunks only bound what an interrupt loses."""
+    lo, hi = CHUNK_BOUNDS
+    t = max(point_seconds, 1e-4)
+    c = math.sqrt(2.0 * points * task_seconds / (workers * t)) if task_seconds > 0 else hi
+    c = min(c, -(-points // max(1, workers)), CHUNK_SECONDS / t, hi)
+    return int(max(lo, round(c)))
+
+
+# --------------------------------------------------------------------- a chunk, in a worker
+
+@dataclass
+class ChunkTask:
+    """What a worker needs to solve one chunk (pickled to it)."""
+
+    key: str
+    points: list         # [(index, line, params)]
+    make_scene: Callable
+    N: int
+    options: dict
+    stability: bool
+    warm: bool
+    predictor: str
+    initial: Any
+    names: tuple
+    scales: dict
+
+
+def is_problem(obj) -> bool:
+    """A ``make_scene`` may return a Scene/Ring, or an object with a ``scene`` and a
+    ``solve(N, **options)`` (a ``rodopt.Problem``: its own [solve] options and start)."""
+    return not isinstance(obj, (Scene, Ring)) and hasattr(obj, "scene") and callable(getattr(obj, "solve", None))
+
+
+def _target(make_scene, params):
+    obj = make_scene(**params)
+    if isinstance(obj, (Scene, Ring)) or is_problem(obj):
+        return obj
+    raise ValueError(f"make_scene returned {type(obj).__name__}, expected a rodopt.Scene, Ring or Problem")
+
+
+def _solve(target, N: int, options: dict, guess):
+    kw = dict(options)
+    if guess is not None:
+        kw["initial"] = guess
+    if is_problem(target):
+        return target.solve(N, **kw)
+    return solve(target, N, **kw)
+
+
+def _secant(prev, last, params: dict, names: tuple, scales: dict):
+    """The secant predictor at ``params`` from two converged points ``(params, Result)``
+    (None if their NLPs differ)."""
+    (p0, r0), (p1, r1) = prev, last
+    a, b = r0.solution, r1.solution
+    if a is None or b is None or a.structure != b.structure:
+        return None
+    num = den = 0.0
+    for k in names:
+        if k not in scales:
+            if not (p0[k] == p1[k] == params[k]):
+                return None
+            continue
+        d0, d1 = p1[k] - p0[k], params[k] - p1[k]
+        num, den = num + d1 * d0, den + d0 * d0
+    if den == 0.0:
+        return None
+    w = num / den
+    return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w)
+
+
+def _nan_row() -> dict:
+    return {"energy": math.nan, "tip_x": math.nan, "tip_y": math.nan, "tip_z": math.nan,
+            "stability": "unknown", "smallest_eigenvalue": math.nan, "iterations": -1,
+            "ipopt_seconds": math.nan, "build_seconds": math.nan, "model": ""}
+
+
+def _result_fields(res, stability: bool) -> dict:
+    row = {"status": res.status, "success": bool(res.success), "iterations": int(res.stats.iterations),
+           "ipopt_seconds": float(res.stats.solve_seconds), "build_seconds": float(res.stats.build_seconds),
+           "model": res.stats.model, "message": "" if res.success else res.message}
+    if not res.success:  # no equilibrium: no numbers that could be mistaken for one
+        return {**_nan_row(), **row}
+    tip = np.asarray(res.tip, dtype=float)
+    row.update(energy=float(res.energy), tip_x=float(tip[0]), tip_y=float(tip[1]), tip_z=float(tip[2]))
+    for name, r in res.reactions.items():
+        for c, v in zip(COMPONENTS, (*np.asarray(r.force, float), *np.asarray(r.moment, float))):
+            row[f"{name}_{c}"] = float(v)
+    row["stability"], row["smallest_eigenvalue"] = "not computed", math.nan
+    if stability:
+        try:
+            st = res.stability
+            row["stability"], row["smallest_eigenvalue"] = str(st.verdict), float(st.smallest)
+        except Exception as exc:  # noqa: BLE001 - a failed analysis is reported, not fatal
+            row["stability"], row["message"] = "unknown", f"stability analysis failed: {exc}"
+    return row
+
+
+def blas_limit():
+    """One BLAS thread while a chunk runs (``threadpoolctl``, in the ``sweep`` extra):
+    the workers already use every core, and OpenBLAS's own threads then fight them —
+    IPOPT's (CasADi's bundled OpenBLAS, under MUMPS) and numpy's on the stability
+    analysis's small dense matrices (eigh of 40×40 measured 10× slower with 2 threads on
+    2 cores).  Dask's nanny already starts its workers with ``OPENBLAS_NUM_THREADS=1``."""
+    try:
+        import threadpoolctl
+    except ImportError:  # pragma: no cover - the extra brings it
+        return contextlib.nullcontext()
+    _register_casadi_openblas(threadpoolctl)
+    return threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
+
+
+_CASADI_BLAS = []
+
+
+def _register_casadi_openblas(threadpoolctl) -> None:
+    """Let threadpoolctl find the OpenBLAS CasADi ships (``libcasadi-tp-openblas``)."""
+    if _CASADI_BLAS:
+        return
+
+    class CasadiOpenBLAS(threadpoolctl.OpenBLASController):
+        filename_prefixes = ("libcasadi-tp-openblas",)
+
+    threadpoolctl.register(CasadiOpenBLAS)
+    _CASADI_BLAS.append(CasadiOpenBLAS)
+
+
+def run_chunk(task: ChunkTask) -> list:
+    """Solve the points of ``task`` in order (in a worker); one row dict per point, never
+    an exception for a point (a failure is a row with its status)."""
+    with blas_limit():
+        return _run_points(task)
+
+
+def _run_points(task: ChunkTask) -> list:
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    converged: deque = deque(maxlen=KEEP_RESULTS)  # (position in chunk, index, line, params, Result)
+    rows = []
+    richardson = task.options.get("richardson") is not None
+    for pos, (index, line, params) in enumerate(task.points):
+        t0 = time.perf_counter()
+        base = {"point": index, "line": line, "chunk": task.key, **params, "N": task.N, "worker": worker}
+        try:
+            target = _target(task.make_scene, params)
+        except Exception as exc:  # noqa: BLE001
+            rows.append({**base, **_nan_row(), "status": "error", "success": False, "attempts": 0,
+                         "start": "none", "warm_from": -1, "seconds": time.perf_counter() - t0,
+                         "message": f"make_scene: {type(exc).__name__}: {exc}"})
+            continue
+        starts = []
+        if task.warm and converged:
+            last = converged[-1]
+            if (task.predictor == "secant" and not richardson and len(converged) >= 2
+                    and last[0] == pos - 1 and converged[-2][0] == pos - 2 and last[2] == line == converged[-2][2]):
+                guess = _secant(converged[-2][3:], last[3:], params, task.names, task.scales)
+                if guess is not None:
+                    starts.append(("secant", guess, last[1]))
+            near = min(reversed(converged), key=lambda c: _dist(c[3], params, task.names, task.scales))
+            starts.append(("neighbour", near[4], near[1]))
+        starts.append(("default", task.initial, -1))
+        kept, errors = None, []  # the last solve that returned: (result, start, source)
+        for attempt, (kind, guess, source) in enumerate(starts, 1):
+            try:
+                res = _solve(target, task.N, task.options, guess)
+            except Exception as exc:  # noqa: BLE001 - e.g. a scene the solver refuses at this point
+                errors.append(f"{kind} start: {type(exc).__name__}: {exc}")
+                continue
+            kept = (res, kind, source)
+            if res.success:
+                break
+        if kept is None:
+            rows.append({**base, **_nan_row(), "status": "error", "success": False, "attempts": attempt,
+                         "start": kind, "warm_from": source, "seconds": time.perf_counter() - t0,
+                         "message": "; ".join(errors)})
+            continue
+        res, kind, source = kept
+        row = {**base, **_result_fields(res, task.stability), "attempts": attempt, "start": kind,
+               "warm_from": source}
+        if errors and not res.success:
+            row["message"] = "; ".join([row["message"], *errors])
+        if res.success:
+            converged.append((pos, index, line, params, res))
+        row["seconds"] = time.perf_counter() - t0
+        rows.append(row)
+    return rows
+
+
+def _dist(pa: dict, pb: dict, names: tuple, scales: dict) -> float:
+    return sum(((pa[k] - pb[k]) / scales[k]) ** 2 if k in scales else float(pa[k] != pb[k]) for k in names)
+
+
+def _error_rows(task: ChunkTask, message: str) -> list:
+    return [{"point": i, "line": line, "chunk": task.key, **params, **_nan_row(), "status": "error",
+             "success": False, "attempts": 0, "start": "none", "warm_from": -1, "seconds": math.nan,
+             "N": task.N, "worker": "", "message": message} for i, line, params in task.points]
+
+
+# ------------------------------------------------------------------------- checkpoints
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in its directory and
+    ``os.replace``: a reader sees the old file or the whole new one, never a part."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def describe(fn) -> str:
+    """A stable description of a scene factory (for the manifest)."""
+    import functools
+    if isinstance(fn, functools.partial):
+        args = ", ".join([describe(fn.func)] + [repr(a) for a in fn.args]
+                         + [f"{k}={v!r}" for k, v in sorted(fn.keywords.items())])
+        return f"partial({args})"
+    mod, name = getattr(fn, "__module__", None), getattr(fn, "__qualname__", None)
+    return f"{mod}.{name}" if mod and name else type(fn).__qualname__
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in sorted(v.items())}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (bool, int, float, str)) or v is None:
+        return v
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return {"array": list(v.shape), "sha256": hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest()}
+    if callable(v):
+        return describe(v)
+    return repr(v)
+
+
+class Checkpoints:
+    """The rows of finished chunks, one JSON file each, in ``OUT.parts/`` beside a
+    manifest of the sweep; a different sweep with the same ``out`` is refused."""
+
+    def __init__(self, out: Path, manifest: dict, fresh: bool) -> None:
+        self.out, self.dir = out, out.with_name(out.name + ".parts")
+        self.manifest = _jsonable(manifest)
+        self.digest = hashlib.sha256(json.dumps(self.manifest, sort_keys=True).encode()).hexdigest()[:16]
+        mf = self.dir / MANIFEST
+        if self.dir.is_dir() and mf.is_file():
+            if fresh:
+                for f in self.dir.glob("chunk-*.json"):
+                    f.unlink()
+            else:
+                try:
+                    old = json.loads(mf.read_text())
+                except (OSError, ValueError) as exc:
+                    raise ValueError(f"out: cannot read {mf}: {exc}") from None
+                if old.get("digest") != self.digest:
+                    diff = sorted(k for k in set(old.get("sweep", {})) | set(self.manifest)
+                                  if old.get("sweep", {}).get(k) != self.manifest.get(k))
+                    raise ValueError(f"out: {out} holds the checkpoints of another sweep ({', '.join(diff)} "
+                                     f"differ) in {self.dir}; use another out, or start afresh "
+                                     "(resume=False, --fresh)")
+        elif out.exists() and not fresh:
+            raise ValueError(f"out: {out} exists and is not a sweep's output (no {self.dir.name}/); "
+                             "remove it, or replace it (resume=False, --fresh)")
+        self.dir.mkdir(exist_ok=True)
+        atomic_write(mf, json.dumps({"digest": self.digest, "sweep": self.manifest}, indent=1).encode())
+
+    def load(self) -> dict:
+        """``point -> row`` of every finished point (the first copy of a point)."""
+        done = {}
+        for f in sorted(self.dir.glob("chunk-*.json")):
+            try:
+                data = json.loads(f.read_text())
+            except (OSError, ValueError):
+                continue  # cannot happen through atomic writes; its points are solved again
+            if data.get("digest") != self.digest:
+                continue
+            for row in data["rows"]:
+                done.setdefault(int(row["point"]), row)
+        return done
+
+    def write(self, rows: list) -> None:
+        import uuid
+        first = min(int(r["point"]) for r in rows)
+        name = f"chunk-{first:08d}-{uuid.uuid4().hex[:8]}.json"
+        atomic_write(self.dir / name, json.dumps({"digest": self.digest, "rows": rows}).encode())
+
+
+# ------------------------------------------------------------------------------ table
+
+def to_frame(rows: list, names: tuple):
+    """The table of ``rows``, sorted by point, columns in a fixed order."""
+    pd = require("pandas", "rodopt.sweep")
+    rows = sorted(rows, key=lambda r: int(r["point"]))
+    fixed = set(HEAD) | set(BODY) | set(TAIL) | set(names)
+    supports = sorted({k.rsplit("_", 1)[0] for r in rows for k in r if k not in fixed},
+                      key=lambda s: (s != "start", s != "end", s))
+    reactions = [f"{s}_{c}" for s in supports for c in COMPONENTS]
+    columns = list(HEAD) + list(names) + list(BODY) + reactions + list(TAIL)
+    df = pd.DataFrame.from_records(rows, columns=columns) if rows else pd.DataFrame(columns=columns)
+    if rows:
+        df["success"] = df["success"].astype(bool)
+        for k in ("point", "line", "iterations", "attempts", "warm_from", "N"):
+            df[k] = df[k].astype("int64")
+    return df
+
+
+def write_table(df, out: Path, fmt: str) -> None:
+    """Write the table atomically, as Parquet or CSV."""
+    import io
+    if fmt == "parquet":
+        buf = io.BytesIO()
+        df.to_parquet(buf, index=False)
+        data = buf.getvalue()
+    else:
+        data = df.to_csv(index=False).encode()
+    atomic_write(out, data)
+
+
+def check_out(out) -> tuple:
+    """``(Path, format)`` of an output path, checked before any work."""
+    p = Path(os.fspath(out))
+    fmt = p.suffix[1:].lower()
+    if fmt not in FORMATS:
+        raise ValueError(f"out {str(p)!r}: expected a file ending in " + " or ".join(f".{f}" for f in FORMATS))
+    if not (p.parent if str(p.parent) else Path(".")).is_dir():
+        raise ValueError(f"out {str(p)!r}: directory {str(p.parent)!r} does not exist")
+    if p.is_dir():
+        raise ValueError(f"out {str(p)!r} is a directory")
+    if fmt == "parquet":
+        require("pyarrow", f"out {str(p)!r} (Parquet)")
+    return p, fmt
+
+
+# ----------------------------------------------------------------------------- driver
+
+def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bool) -> float:
+    """Bad input is refused before the sweep starts (``ValueError``): the factory is
+    called and a point solved here, in the driver (this also builds the NLP, which forked
+    local workers then share).  A point whose scene or solve is refused is skipped (it
+    becomes a row with status ``error``) unless the first ``PROBE_POINTS`` all are: then
+    the input is bad (an unknown parameter, an option the solver refuses).  Returns the
+    seconds of a point (the solve without the build, and the stability analysis), which
+    sizes the chunks."""
+    import inspect
+    if not callable(make_scene):
+        raise ValueError(f"make_scene must be callable, got {type(make_scene).__name__}")
+    first = None
+    for params in grid.points[:PROBE_POINTS]:
+        try:
+            target = _target(make_scene, params)
+        except TypeError as exc:
+            raise ValueError(f"make_scene(**{{{', '.join(map(repr, grid.names))}}}) failed: {exc}") from None
+        except ValueError as exc:
+            first = first or exc
+            continue
+        if not is_problem(target):
+            try:
+                inspect.signature(solve).bind(target, N, **options)
+            except TypeError as exc:
+                raise ValueError(f"solve options: {exc}") from None
+        t0 = time.perf_counter()
+        try:
+            res = _solve(target, N, options, initial)
+        except ValueError as exc:
+            first = first or exc
+            continue
+        if stability and res.success:
+            with blas_limit():
+                _ = res.stability  # builds the Hessian function too, before workers fork
+            t1 = time.perf_counter()
+            res.__dict__.pop("stability", None)
+            with blas_limit():  # again, for the time of a point without the builds
+                _ = res.stability
+            return time.perf_counter() - t1 + res.stats.solve_seconds
+        return max(time.perf_counter() - t0 - res.stats.build_seconds, res.stats.solve_seconds)
+    shown = min(len(grid.points), PROBE_POINTS)
+    raise ValueError(f"{first}" + (f" (and at each of the first {shown} points)" if shown > 1 else "")) from None
+
+
+def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, workers: Optional[int] = None,
+          scheduler=None, chunk_size: Optional[int] = None, along: Optional[str] = None,
+          stability: bool = True, warm: bool = True, predictor: str = "secant", initial=None,
+          resume: bool = True, progress=False, retries: int = 2, **solve_options):
+    """Solve ``make_scene(**params)`` at every point of ``grid``; one table row per point.
+
+    Parameters
+    ----------
+    make_scene : callable
+        ``make_scene(**params) -> Scene`` (or ``Ring``, or a ``rodopt.Problem``, whose own
+        [solve] options and start are then used).  Sent to the workers: a module-level
+        function or a ``functools.partial`` of one (``workers=1`` takes anything; Dask
+        pickles closures too, but its workers must import what the function uses).
+    grid : dict or list of dict
+        ``{"alpha": np.linspace(0, 10, 101), "angle": [-90, -120]}``: the Cartesian
+        product, lines along ``along`` (default the first name); or a list of parameter
+        dicts, walked in order.
+    N : int
+    out : str or path-like, optional
+        ``.parquet`` or ``.csv``: the table, with checkpoints in ``OUT.parts/``; the same
+        sweep run again resumes (see the module docstring).
+    workers : int, optional
+        Local processes (default: all cores; 1: in this process, no pickling).
+    scheduler : str or distributed.Client, optional
+        Run on a Dask cluster instead: ``"tcp://host:8786"`` or a ``Client``.
+    chunk_size : int, optional
+        Points per task (default: ``default_chunk_size``, from the time of the first point
+        and the runner's overhead per task: about 20 points for 1000 points of 4 ms on 2
+        local processes, 50 on Dask).
+    along : str, optional
+        The parameter the lines run along.
+    stability : bool
+        Compute each point's stability verdict and smallest reduced eigenvalue.
+    warm : bool
+        Warm-start from the neighbours (False: every point from ``initial``).
+    predictor : {"secant", "previous"}
+        Start from the secant through the last two points of the line, or from the last
+        point (``richardson`` always uses the last point).
+    initial : optional
+        The default start of every point (see ``solve``); None: the default curve.
+    resume : bool
+        False discards the checkpoints of an earlier sweep to ``out`` (and replaces it).
+    progress : bool or callable
+        True: a tqdm bar on stderr; a callable gets ``(points done, points in all)``
+        after each chunk.
+    retries : int
+        How often a chunk whose worker was lost (or that raised) is submitted again;
+        after that its points are rows with status ``error``.
+    **solve_options
+        Passed to ``solve`` (``richardson``, ``jit``, ``tol``, ...).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: ``point``, ``line``, ``chunk``, the parameters, ``status``, ``success``,
+        ``energy``, ``tip_x/y/z``, ``<support>_fx … _mz`` (force and moment of each
+        support), ``stability``, ``smallest_eigenvalue``, ``iterations`` (of the solve
+        kept), ``attempts``, ``start`` (secant / neighbour / default), ``warm_from`` (the
+        point it started from, −1 if none), ``ipopt_seconds`` (the IPOPT call kept),
+        ``build_seconds``, ``seconds`` (the point in all: scene, attempts, stability),
+        ``N``, ``model``, ``worker`` (host:pid), ``message``.  Physical values are NaN
+        where the point did not converge.  ``df.attrs``: ``complete`` (False if
+        interrupted), ``message``, ``seconds``, ``runner``.  On ``KeyboardInterrupt`` the
+        finished points are returned (and written), as ``continuation`` does.
+    """
+    require("pandas", "rodopt.sweep")
+    from .executors import check_picklable, open_runner
+    t0 = time.perf_counter()
+    g = make_grid(grid, along)
+    if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 1:
+        raise ValueError(f"N must be an integer >= 1, got {N!r}")
+    N = int(N)
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor must be one of {', '.join(PREDICTORS)}, got {predictor!r}")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+    if "initial" in solve_options:
+        raise ValueError("initial is a keyword of sweep itself")
+    path, fmt = check_out(out) if out is not None else (None, None)
+    runner = open_runner(workers, scheduler)  # a pool starts its processes at the first chunk
+    complete, message, clean = False, "", False
+    try:
+        check_picklable("make_scene", make_scene, runner.kind)
+        check_picklable("initial", initial, runner.kind)
+        point_seconds = _probe(make_scene, g, N, solve_options, initial, stability)
+        manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
+                    "along": g.along, "N": N,
+                    "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},
+                    "make_scene": describe(make_scene), "stability": stability, "warm": warm,
+                    "predictor": predictor, "initial": initial}
+        store = Checkpoints(path, manifest, fresh=not resume) if path is not None else None
+        done = store.load() if store is not None else {}
+        remaining = [i for i in range(len(g.points)) if i not in done]
+        size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds)
+        # a chunk is named by its first point: unique across resumed runs too
+        tasks = [ChunkTask(f"c{chunk[0]:06d}", [(i, _line_of(g, i), g.points[i]) for i in chunk], make_scene, N,
+                           solve_options, stability, warm, predictor, initial, g.names, g.scales)
+                 for chunk in plan_chunks(g, remaining, size)]
+        complete, message = _run(runner, tasks, store, done, len(g.points), progress, retries)
+        clean = True
+    finally:
+        if clean and complete:
+            runner.close()
+        else:  # interrupted, bad input, or an error of the driver: stop the workers now
+            runner.abort()
+            runner.close_client()
+    df = to_frame(list(done.values()), g.names)
+    ok = int(df["success"].sum()) if len(df) else 0
+    counts = Counter(df["status"]) if len(df) else Counter()
+    summary = f"{len(df)} of {len(g.points)} points: {ok} converged" + "".join(
+        f", {n} {s}" for s, n in sorted(counts.items()) if s != "converged")
+    df.attrs.update(complete=complete, message=(message + "; " if message else "") + summary,
+                    seconds=time.perf_counter() - t0, runner=runner.description, points=len(g.points))
+    if path is not None:
+        write_table(df, path, fmt)
+    return df
+
+
+def _line_of(g: Grid, i: int) -> int:
+    if g.along is None:
+        return 0
+    return i // len(g.lines[0])
+
+
+def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: int) -> tuple:
+    """Submit the chunks (at most ``runner.window`` at once), record each as it finishes,
+    resubmit those whose worker was lost.  Returns ``(complete, message)``."""
+    bar = None
+    if progress is True:
+        tqdm = require("tqdm", "progress=True").tqdm
+        bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+    import concurrent.futures as cf
+    queue, inflight, failures = deque(tasks), {}, Counter()
+    try:
+        while queue or inflight:
+            while queue and len(inflight) < runner.window:
+                task = queue.popleft()
+                fut, gen = runner.submit(run_chunk, task)
+                inflight[fut] = (task, gen)
+            finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                task, gen = inflight.pop(fut)
+                try:
+                    rows = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker, a broken pool, a crash
+                    lost = runner.lost(exc, gen)
+                    failures[task.key] += 1
+                    if failures[task.key] <= retries:
+                        queue.appendleft(task)
+                        continue
+                    why = "worker lost" if lost else "task failed"
+                    rows = _error_rows(task, f"{why} {failures[task.key]} times running this chunk: "
+                                             f"{type(exc).__name__}: {exc}")
+                if store is not None:
+                    store.write(rows)
+                for r in rows:
+                    done.setdefault(int(r["point"]), r)
+                if bar is not None:
+                    bar.update(len(rows))
+                elif callable(progress):
+                    progress(len(done), total)
+    except KeyboardInterrupt:
+        return False, "interrupted"
+    finally:
+        if bar is not None:
+            bar.close()
+    return True, ""

@@ -1,0 +1,381 @@
+"""Parameter sweeps (``rodopt.sweep``, ``Problem.sweep``, ``rodopt sweep``): the table
+against independent references, warm starts, failures as rows, checkpoints and resume,
+interrupts, killed workers (local pool and a real Dask LocalCluster), the command line
+and the figures."""
+import functools
+import json
+import multiprocessing
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from test_plotting import assert_image_not_blank
+
+import rodopt
+from rodopt.analysis import sweep as S
+from rodopt.cli import main
+from rodopt.references import cantilever_tip_load
+from rodopt.result import Result, Solution
+
+COLUMNS = {"point", "line", "chunk", "status", "success", "energy", "tip_x", "tip_y", "tip_z",
+           "start_fx", "start_fy", "start_fz", "start_mx", "start_my", "start_mz", "stability",
+           "smallest_eigenvalue", "iterations", "attempts", "start", "warm_from", "ipopt_seconds",
+           "build_seconds", "seconds", "N", "model", "worker", "message"}
+
+
+# ----------------------------------------------------------- factories (module level: picklable)
+
+def cantilever(alpha, angle=-90.0):
+    """Unit planar cantilever, tip load alpha at ``angle`` degrees from +x."""
+    a = np.radians(angle)
+    return rodopt.Scene(rodopt.Rod(1.0, 1.0, 1.0), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+                        end=rodopt.Free(force=(alpha * np.cos(a), alpha * np.sin(a), 0.0)))
+
+
+def refusing(bad, alpha):
+    if alpha == bad:
+        raise ValueError(f"no scene at alpha = {alpha}")
+    return cantilever(alpha)
+
+
+CALLS = []
+
+
+def counted(alpha):
+    CALLS.append(alpha)
+    return cantilever(alpha)
+
+
+def killer(marker, driver, kill_at, alpha):
+    """Kills the worker process running ``kill_at`` the first time (no marker yet)."""
+    if os.getpid() != driver and alpha == kill_at and not os.path.exists(marker):
+        Path(marker).write_text("killed")
+        os._exit(1)
+    return cantilever(alpha)
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+# ------------------------------------------------------------------------- the table
+
+def test_table_against_the_elastica_at_second_order():
+    """Tip, energy and clamp reactions against the elliptic-integral reference (O(h²):
+    the error drops 4× from N = 20 to 40) and against statics (exact at the discrete
+    level: the clamp holds the load and its moment about the clamp)."""
+    alphas = [0.5, 1.0, 2.0, 4.0]
+    tabs = {N: rodopt.sweep(cantilever, {"alpha": alphas}, N, workers=1) for N in (20, 40)}
+    df = tabs[40]
+    assert COLUMNS | {"alpha"} <= set(df.columns)
+    assert list(df["point"]) == [0, 1, 2, 3] and list(df["alpha"]) == alphas
+    assert df["success"].all() and set(df["status"]) == {"converged"} and df.attrs["complete"]
+    assert set(df["stability"]) == {"stable"} and (df["smallest_eigenvalue"] > 0).all()
+    assert (df["iterations"] > 0).all() and (df["ipopt_seconds"] > 0).all()
+    assert (df["seconds"] >= df["ipopt_seconds"]).all()
+    refs = [cantilever_tip_load(a) for a in alphas]
+    for N, t in tabs.items():
+        tip_err = np.hypot(t["tip_x"] - [r.tip[0] for r in refs], t["tip_y"] - [r.tip[1] for r in refs])
+        assert (tip_err < 1.0 / N**2).all(), (N, tip_err)
+        assert (np.abs(t["energy"] - [r.energy for r in refs]) < 2.0 / N**2).all()
+    ratio = (np.hypot(tabs[20]["tip_x"] - [r.tip[0] for r in refs], tabs[20]["tip_y"] - [r.tip[1] for r in refs])
+             / np.hypot(df["tip_x"] - [r.tip[0] for r in refs], df["tip_y"] - [r.tip[1] for r in refs]))
+    assert ((ratio > 3.3) & (ratio < 4.7)).all(), ratio
+    np.testing.assert_allclose(df["start_fy"], alphas, rtol=1e-9)
+    np.testing.assert_allclose(df["start_fx"], 0.0, atol=1e-9)
+    np.testing.assert_allclose(df["start_mz"], df["alpha"] * df["tip_x"], rtol=1e-8)  # M = −tip × F
+
+
+def test_cartesian_grid_lines_and_snake_order():
+    g = S.make_grid({"alpha": [1, 2, 3], "angle": [-90, -120]})
+    assert g.lines == ((0, 1, 2), (3, 4, 5)) and g.points[4] == {"alpha": 2, "angle": -120}
+    assert S.plan_chunks(g, range(6), 6) == [[0, 1, 2, 5, 4, 3]]  # the next line walked back
+    assert S.plan_chunks(g, range(6), 2) == [[0, 1], [2], [3, 4], [5]]
+    assert S.plan_chunks(g, [0, 2, 3, 4, 5], 10) == [[0, 2, 5, 4, 3]]  # a gap (point 1 done) cuts the line
+    assert S.plan_chunks(g, [0, 2, 3, 4, 5], 3) == [[0, 2], [3, 4, 5]]
+    g = S.make_grid({"alpha": [1, 2], "angle": [-90, -120]}, along="angle")
+    assert g.points[1] == {"alpha": 1, "angle": -120}
+    df = rodopt.sweep(cantilever, [{"alpha": 2.0, "angle": -90.0}, {"alpha": 2.5, "angle": -100.0}], 20, workers=1)
+    assert list(df["alpha"]) == [2.0, 2.5] and df["success"].all()
+
+
+@pytest.mark.parametrize("grid, field", [
+    ({}, "grid"), ({"alpha": []}, "alpha"), ({"alpha": [1.0, np.nan]}, "alpha"), ([], "grid"),
+    ([{"alpha": 1.0}, {"angle": 2.0}], "grid[1]"), ({"energy": [1.0, 2.0]}, "energy"), ("alpha", "grid"),
+])
+def test_bad_grids_name_the_field(grid, field):
+    with pytest.raises(ValueError, match=field.replace("[", r"\[")):
+        rodopt.sweep(cantilever, grid, 10, workers=1)
+
+
+def test_bad_options_refused_before_solving(tmp_path):
+    with pytest.raises(ValueError, match="along"):
+        rodopt.sweep(cantilever, {"alpha": [1.0]}, 10, along="beta", workers=1)
+    with pytest.raises(ValueError, match="out"):
+        rodopt.sweep(cantilever, {"alpha": [1.0]}, 10, out=tmp_path / "x.txt", workers=1)
+    with pytest.raises(ValueError, match="not both"):
+        rodopt.sweep(cantilever, {"alpha": [1.0]}, 10, workers=2, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ValueError, match="make_scene"):  # a parameter the factory does not take
+        rodopt.sweep(cantilever, {"beta": [1.0]}, 10, workers=1)
+    with pytest.raises(ValueError, match="richardson"):  # an option the solver refuses
+        rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 10, richardson=5, workers=1)
+    with pytest.raises(ValueError, match="pickle|worker processes"):
+        rodopt.sweep(lambda alpha: cantilever(alpha), {"alpha": [1.0, 2.0]}, 10, workers=2)
+
+
+# ------------------------------------------------------------------- warm starts, retries
+
+def test_warm_starts_from_the_neighbours_cut_iterations():
+    grid = {"alpha": np.linspace(1.0, 8.0, 8)}
+    warm = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False)
+    cold = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False, warm=False)
+    assert warm["success"].all() and cold["success"].all()
+    assert list(warm["start"]) == ["default", "neighbour"] + ["secant"] * 6
+    assert list(warm["warm_from"]) == [-1, 0, 1, 2, 3, 4, 5, 6]
+    assert set(cold["start"]) == {"default"}
+    assert warm["iterations"][1:].mean() < cold["iterations"][1:].mean()
+    np.testing.assert_allclose(warm["tip_y"], cold["tip_y"], atol=1e-9)
+
+
+def test_a_failed_point_is_retried_from_the_neighbour_then_the_default(monkeypatch):
+    real = S.solve
+
+    def flaky(scene, N, initial=None, **kw):
+        alpha = -scene.end.force[1]
+        if alpha == 3.0 and isinstance(initial, Solution):  # the secant start "does not converge"
+            res = real(scene, N, initial=initial, **kw)
+            return replace(res, success=False, status="max_iter")
+        if alpha == 5.0 and initial is not None:  # every warm start raises
+            raise ValueError("refused warm start")
+        return real(scene, N, initial=initial, **kw)
+
+    monkeypatch.setattr(S, "solve", flaky)
+    df = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0, 3.0, 4.0, 5.0]}, 20, workers=1, stability=False)
+    assert df["success"].all()
+    row3, row5 = df.iloc[2], df.iloc[4]
+    assert (row3["start"], row3["attempts"], row3["warm_from"]) == ("neighbour", 2, 1)
+    assert (row5["start"], row5["attempts"], row5["warm_from"]) == ("default", 3, -1)
+
+
+def test_failures_are_rows_and_never_abort_the_sweep():
+    df = rodopt.sweep(functools.partial(refusing, 0.5), {"alpha": [0.2, 0.5, 2.0]}, 20, workers=1)
+    assert len(df) == 3 and df.attrs["complete"]
+    bad = df.iloc[1]
+    assert bad["status"] == "error" and not bad["success"] and "make_scene" in bad["message"]
+    assert np.isnan(bad["energy"]) and np.isnan(bad["tip_y"]) and bad["stability"] == "unknown"
+    assert df["success"].iloc[[0, 2]].all()
+    unconverged = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, max_iter=1)
+    assert set(unconverged["status"]) == {"max_iter"} and not unconverged["success"].any()
+    assert unconverged["energy"].isna().all() and (unconverged["message"] != "").all()
+
+
+def test_a_chunk_that_keeps_failing_becomes_error_rows(monkeypatch):
+    real, seen = S.run_chunk, []
+
+    def crashing(task):
+        seen.append(task.key)
+        if task.points[0][0] == 2:  # the second chunk's worker "dies" every time
+            raise RuntimeError("worker lost")
+        return real(task)
+
+    monkeypatch.setattr(S, "run_chunk", crashing)
+    df = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0, 3.0, 4.0]}, 20, workers=1, chunk_size=2, retries=2)
+    assert seen == ["c000000", "c000002", "c000002", "c000002"]  # tried 1 + 2 times
+    assert list(df["status"]) == ["converged", "converged", "error", "error"] and df.attrs["complete"]
+    assert "3 times" in df["message"].iloc[2] and "worker lost" in df["message"].iloc[2]
+
+
+# ------------------------------------------------------------ checkpoints, resume, interrupts
+
+def test_interrupt_keeps_finished_chunks_and_a_rerun_resumes(tmp_path):
+    out = tmp_path / "a.csv"
+    grid = {"alpha": np.linspace(0.5, 6.0, 12)}
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    CALLS.clear()
+    part = rodopt.sweep(counted, grid, 20, out=out, workers=1, chunk_size=4, progress=stop)
+    assert not part.attrs["complete"] and "interrupted" in part.attrs["message"]
+    assert list(part["point"]) == [0, 1, 2, 3] and len(pd.read_csv(out)) == 4
+    assert len(list((tmp_path / "a.csv.parts").glob("chunk-*.json"))) == 1
+    CALLS.clear()
+    full = rodopt.sweep(counted, grid, 20, out=out, workers=1, chunk_size=4)
+    assert len(CALLS) == 1 + 8  # the driver's check of the first point, then only the 8 not done
+    assert full.attrs["complete"] and list(full["point"]) == list(range(12)) and full["success"].all()
+    pd.testing.assert_frame_equal(full.iloc[:4].reset_index(drop=True), part.reset_index(drop=True))
+    disk = pd.read_csv(out)
+    assert len(disk) == 12 and disk["point"].is_unique
+    CALLS.clear()
+    again = rodopt.sweep(counted, grid, 20, out=out, workers=1, chunk_size=4)
+    assert len(CALLS) == 1 and len(again) == 12
+    with pytest.raises(ValueError, match="another sweep.*N"):
+        rodopt.sweep(counted, grid, 30, out=out, workers=1)
+    fresh = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 30, out=out, workers=1, resume=False)
+    assert len(fresh) == 2 and len(pd.read_csv(out)) == 2
+    (tmp_path / "other.csv").write_text("x\n1\n")
+    with pytest.raises(ValueError, match="not a sweep's output"):
+        rodopt.sweep(cantilever, {"alpha": [1.0]}, 10, out=tmp_path / "other.csv", workers=1)
+
+
+def test_interrupted_process_pool_keeps_rows_and_stops_its_workers(tmp_path):
+    out = tmp_path / "b.parquet"
+    calls = []
+
+    def stop(done, total):
+        calls.append(done)
+        raise KeyboardInterrupt
+
+    df = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 6.0, 40)}, 20, out=out, workers=2, chunk_size=5,
+                      stability=False, progress=stop)
+    assert not df.attrs["complete"] and len(df) == calls[0] == 5
+    assert len(pd.read_parquet(out)) == 5
+    assert multiprocessing.active_children() == []
+
+
+def test_killed_local_worker_leaves_its_chunk_retried(tmp_path):
+    alphas = np.linspace(0.5, 6.0, 24)
+    marker = tmp_path / "killed"
+    make = functools.partial(killer, str(marker), os.getpid(), float(alphas[13]))
+    df = rodopt.sweep(make, {"alpha": alphas}, 20, out=tmp_path / "k.csv", workers=2, chunk_size=4,
+                      stability=False)
+    assert marker.exists()  # a worker did die
+    assert df.attrs["complete"] and len(df) == 24 and df["point"].is_unique and df["success"].all()
+    assert df["worker"].nunique() >= 3  # the pool was replaced
+    assert len(pd.read_csv(tmp_path / "k.csv")) == 24
+
+
+def test_killed_dask_worker_on_a_local_cluster(tmp_path):
+    """A real ``distributed.LocalCluster`` of 2 worker processes; one is killed (os._exit)
+    while it runs a chunk: the chunk is run again, the table complete, no duplicates."""
+    distributed = pytest.importorskip("distributed")
+    alphas = np.linspace(0.5, 6.0, 24)
+    marker = tmp_path / "killed"
+    make = functools.partial(killer, str(marker), os.getpid(), float(alphas[13]))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=50) as cluster:
+        df = rodopt.sweep(make, {"alpha": alphas}, 20, out=tmp_path / "d.parquet", scheduler=cluster.scheduler_address,
+                          chunk_size=4, stability=False)
+        with distributed.Client(cluster) as client:  # a Client of one's own: used, and left open
+            small = rodopt.sweep(cantilever, {"alpha": alphas[:4]}, 20, scheduler=client, chunk_size=2)
+            assert client.status == "running"
+    assert small["success"].all() and set(small["stability"]) == {"stable"}
+    assert marker.exists()
+    assert df.attrs["complete"] and df.attrs["runner"].startswith("Dask")
+    assert len(df) == 24 and df["point"].is_unique and df["success"].all()
+    disk = pd.read_parquet(tmp_path / "d.parquet")
+    assert sorted(disk["point"]) == list(range(24))
+    cold = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=1, stability=False)
+    np.testing.assert_allclose(df["tip_y"], cold["tip_y"], atol=1e-8)
+
+
+# ------------------------------------------------------------------------ named problems
+
+def test_problem_sweep_rebuilds_the_problem_per_point():
+    prob = rodopt.problem("cantilever-tip-load", B=1.0)
+    df = prob.sweep(alpha=[1.0, 2.0], angle=[-90.0, -120.0], N=20, workers=1)
+    assert list(df["angle"]) == [-90.0, -90.0, -120.0, -120.0] and df["success"].all()
+    direct = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0], "angle": [-90.0, -120.0]}, 20, workers=1)
+    np.testing.assert_allclose(df["tip_y"], direct["tip_y"], atol=1e-9)
+    with pytest.raises(ValueError, match="unknown parameter 'beta'"):
+        prob.sweep(grid={"beta": [1.0, 2.0]}, N=10, workers=1)
+    with pytest.raises(ValueError, match="at least one parameter"):
+        prob.sweep(N=10)
+
+
+# -------------------------------------------------------------------------- command line
+
+def test_cli_sweep_writes_the_table(capsys, tmp_path):
+    out = tmp_path / "s.csv"
+    code, stdout, _ = run(capsys, "sweep", "cantilever-tip-load", "--set", "alpha=0.5:2:4", "--set",
+                          "angle=-90,-120", "--set", "B=1", "--N", 20, "--workers", 1, "--out", out, "--json",
+                          "--plot", tmp_path / "s.png", "--y", "tip_y", "--map", tmp_path / "m.png")
+    assert code == 0
+    rec = json.loads(stdout)
+    assert rec["points"] == rec["converged"] == 8 and rec["complete"]
+    df = pd.read_csv(out)
+    assert len(df) == 8 and set(df["angle"]) == {-90.0, -120.0}
+    assert_image_not_blank(tmp_path / "s.png")
+    assert_image_not_blank(tmp_path / "m.png")
+    code, stdout, _ = run(capsys, "sweep", "cantilever-tip-load", "--set", "alpha=0.5:2:4", "--set",
+                          "angle=-90,-120", "--set", "B=1", "--N", 20, "--workers", 1, "--out", out)
+    assert code == 0 and "8 points" in stdout  # resumed: nothing left to solve
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["alpha=0:10"], "--set alpha=0:10: expected START:STOP:COUNT"),
+    (["alpha=0:10:x"], "--set alpha=0:10:x: COUNT must be an integer"),
+    (["alpha=0:10:1"], "COUNT must be an integer >= 2"),
+    (["alpha=1,,2"], "--set alpha=1,,2: expected numbers"),
+    (["alpha=1,inf"], "finite"),
+    (["alpha"], "--set expects NAME=VALUES"),
+    (["alpha=1,2", "alpha=3,4"], "given twice"),
+    (["alpha=2"], "at least one swept parameter"),
+    (["beta=1,2"], "unknown parameter 'beta'"),
+])
+def test_cli_bad_set_exits_2_naming_the_field(capsys, tmp_path, sets, message):
+    args = ["sweep", "cantilever-tip-load", "--out", tmp_path / "x.csv", "--workers", 1]
+    for s in sets:
+        args += ["--set", s]
+    code, _, err = run(capsys, *args)
+    assert code == 2 and message in err, err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_cli_other_bad_input_exits_2(capsys, tmp_path):
+    base = ["sweep", "cantilever-tip-load", "--set", "alpha=1,2"]
+    for extra, message in ((["--out", tmp_path / "x.txt"], "--out"),
+                           (["--out", tmp_path / "x.csv", "--workers", 0], "--workers"),
+                           (["--out", tmp_path / "x.csv", "--map", tmp_path / "m.png"], "--map needs exactly two"),
+                           (["--out", tmp_path / "x.csv", "--plot", tmp_path / "p.png", "--y", "nope"], "--y"),
+                           (["--out", tmp_path / "x.csv", "--x", "angle"], "--x")):
+        code, _, err = run(capsys, *base, *extra)
+        assert code == 2 and message in err, (extra, err)
+
+
+def test_cli_exit_1_when_a_point_does_not_converge(capsys, tmp_path):
+    f = tmp_path / "hard.toml"
+    f.write_text('description = "x"\n[parameters]\nP = 50.0\n[end]\ntype = "free"\nforce = [0, "-P", 0]\n'
+                 '[solve]\nmax_iter = 1\n')
+    code, stdout, _ = run(capsys, "sweep", f, "--set", "P=40,50", "--N", 10, "--workers", 1,
+                          "--out", tmp_path / "h.csv")
+    assert code == 1 and "max_iter 2" in stdout
+    assert len(pd.read_csv(tmp_path / "h.csv")) == 2
+
+
+def test_cli_sweep_help_has_examples(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "examples:" in out and "--scheduler" in out and "resumes" in out
+
+
+# ------------------------------------------------------------------------------- figures
+
+def test_sweep_figures_show_stability(tmp_path):
+    from rodopt.report.sweep_plot import plot_sweep, plot_sweep_map, point_classes
+    df = rodopt.sweep(cantilever, {"alpha": [1.0, 3.0, 5.0], "angle": [-180.0, -150.0]}, 20, workers=1)
+    cls = point_classes(df)
+    assert "unstable" in cls and "stable" in cls  # the straight column beyond π²/4 is unstable
+    plot_sweep(df, "alpha", "tip_y", tmp_path / "line.png")
+    plot_sweep_map(df, "alpha", "angle", tmp_path / "map.png", value="tip_y")
+    assert_image_not_blank(tmp_path / "line.png")
+    assert_image_not_blank(tmp_path / "map.png")
+    with pytest.raises(ValueError, match="'nope' is not a column"):
+        plot_sweep(df, "alpha", "nope")
+
+
+def test_import_rodopt_loads_no_sweep_dependency():
+    code = ("import sys, rodopt; print([m for m in ('pandas', 'pyarrow', 'dask', 'distributed', 'tqdm', "
+            "'threadpoolctl', 'concurrent.futures.process') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    assert Result is rodopt.Result and rodopt.sweep is S.sweep
