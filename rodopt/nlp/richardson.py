@@ -197,6 +197,13 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     t /= np.linalg.norm(t, axis=1)[:, None]
     frames = (planar_frames(t, scene) if sts[0].model == "planar"
               else orthonormal_frames(t, shapes[0].frames[:, :, 1]))
+    finite = (np.all(np.isfinite(Xr)) and np.all(np.isfinite(frames)) and np.isfinite(Er)
+              and all(np.all(np.isfinite(c.force)) and np.all(np.isfinite(c.moment)) for c in reactions.values()))
+    if not finite:  # e.g. a zero mode (a slide no load pushes along) let the levels drift apart
+        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
+                        make_status("invalid_number", "the extrapolated nodes, frames or reactions are not finite",
+                                    status.ipopt), ipstats, timing, post=posts[0],
+                        message=f"richardson levels N = {levels}")
     extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE)),
                             "position_error_estimate": float(np.max(np.linalg.norm(dX, axis=-1))),
                             "reaction_error_estimate": rerr, "branch_retry": retried}}

@@ -3,5 +3,6 @@ files themselves ship in the top-level ``problems/`` folder, installed as
 ``rodopt._problems``), the comparison of a result with its continuum reference
 (``compare``) and convergence tables over N (``convergence``).
 
-May import: ``rodopt.solve`` and below, and ``rodopt.references``.
+May import: ``rodopt.analysis`` (sweeps of a problem), ``rodopt.solve`` and below, and
+``rodopt.references``.
 """

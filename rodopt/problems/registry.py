@@ -549,11 +549,11 @@ class Problem:
         and the point's parameters (nothing but the file name and numbers is sent), and
         solves it with its [solve] options and start.
 
-        The sweep engine is in ``rodopt.analysis``, a sibling layer the problem registry
-        must not import (``pyproject.toml``): it is looked up when this method runs, and
-        it knows nothing of problems (it calls ``solve`` on what the factory returns).
+        The sweep engine is in ``rodopt.analysis``, the layer below the problems
+        (``pyproject.toml``); it knows nothing of problems (it calls ``solve`` on what the
+        factory returns).
         """
-        import importlib
+        from rodopt.analysis import sweep as engine
         names = [k for k in tomllib.loads(_read(self.path)).get("parameters", {})]
         axes = {k: options.pop(k) for k in list(options) if k in names}
         if grid is None:
@@ -568,7 +568,6 @@ class Problem:
         fixed = {k: self.parameters[k] for k in names if k not in swept}
         if N is None:
             N = int(self.solve_options.get("N", 100))
-        engine = importlib.import_module("rodopt.analysis.sweep")
         return engine.sweep(functools.partial(load_problem, str(self.path), **fixed), grid, N, **options)
 
 
