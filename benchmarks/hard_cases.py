@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 
 import rodopt as R
 from rodopt import references as ref
-from rodopt.report.atomic import atomic_write_text
+from rodopt.atomic import atomic_write_text
 
 ROD = R.Rod()
 ROOT = Path(__file__).resolve().parent.parent

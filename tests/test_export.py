@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import rodopt as R
+from rodopt.atomic import atomic_open, atomic_write_bytes, atomic_write_text
 from rodopt.problems.registry import load_problem
 from rodopt.report import export
-from rodopt.report.atomic import atomic_open, atomic_write_bytes, atomic_write_text
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "my-problem.toml"
 N = 30

@@ -20,10 +20,9 @@ sweep ends.  Running the same sweep again with the same ``out`` resumes: finishe
 are skipped, the points of chunks that never finished (a worker killed, an interrupt)
 are solved.  A point that did not converge is a finished point: a row with its status.
 
-**Layers.**  The checkpoint writer lives here, not in ``rodopt.report.atomic``: the
-checkpoints are part of the computation (what resuming reads back), and the analysis
-layer may not import the report layer above it.  pandas, pyarrow and dask are imported
-when a sweep runs, never by ``import rodopt``.
+**Layers.**  Checkpoints and the table are written by ``rodopt.atomic``, the bottom
+layer every writer shares.  pandas, pyarrow and dask are imported when a sweep runs,
+never by ``import rodopt``.
 """
 from __future__ import annotations
 
@@ -34,7 +33,6 @@ import math
 import os
 import socket
 import sys
-import tempfile
 import time
 from collections import Counter, deque
 from dataclasses import dataclass
@@ -43,6 +41,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
+from rodopt.atomic import atomic_write_bytes
 from rodopt.result import Solution
 from rodopt.scene import Ring, Scene
 from rodopt.solve import solve
@@ -440,22 +439,6 @@ def _error_rows(task: ChunkTask, message: str) -> list:
 
 # ------------------------------------------------------------------------- checkpoints
 
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in its directory and
-    ``os.replace``: a reader sees the old file or the whole new one, never a part."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
 def describe(fn) -> str:
     """A stable description of a scene factory (for the manifest)."""
     import functools
@@ -511,7 +494,7 @@ class Checkpoints:
             raise ValueError(f"out: {out} exists and is not a sweep's output (no {self.dir.name}/); "
                              "remove it, or replace it (resume=False, --fresh)")
         self.dir.mkdir(exist_ok=True)
-        atomic_write(mf, json.dumps({"digest": self.digest, "sweep": self.manifest}, indent=1).encode())
+        atomic_write_bytes(mf, json.dumps({"digest": self.digest, "sweep": self.manifest}, indent=1).encode())
 
     def load(self) -> dict:
         """``point -> row`` of every finished point (the first copy of a point)."""
@@ -531,7 +514,7 @@ class Checkpoints:
         import uuid
         first = min(int(r["point"]) for r in rows)
         name = f"chunk-{first:08d}-{uuid.uuid4().hex[:8]}.json"
-        atomic_write(self.dir / name, json.dumps({"digest": self.digest, "rows": rows}).encode())
+        atomic_write_bytes(self.dir / name, json.dumps({"digest": self.digest, "rows": rows}).encode())
 
 
 # ------------------------------------------------------------------------------ table
@@ -562,7 +545,7 @@ def write_table(df, out: Path, fmt: str) -> None:
         data = buf.getvalue()
     else:
         data = df.to_csv(index=False).encode()
-    atomic_write(out, data)
+    atomic_write_bytes(out, data)
 
 
 def check_out(out) -> tuple:

@@ -26,7 +26,7 @@ from typing import Union
 
 import numpy as np
 
-from .atomic import atomic_open
+from rodopt.atomic import atomic_open
 
 __all__ = ["node_frames", "to_csv", "to_npz", "to_vtp", "write", "FORMATS"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .atomic import atomic_open
+from rodopt.atomic import atomic_open
 
 #: resolution of written raster figures, dots per inch
 DPI = 120

@@ -16,11 +16,10 @@ import numpy as np
 
 from rodopt.analysis.arclength import arclength_continuation
 from rodopt.analysis.continuation import continuation, critical_point
+from rodopt.atomic import atomic_write_text
 from rodopt.problems.convergence import convergence_table, fitted_order
 from rodopt.problems.registry import load_problem, problem_names
 from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene
-
-from .atomic import atomic_write_text
 
 CONVERGENCE_NS = (25, 50, 100, 200, 400)
 GREENHILL_X = 8.98681891581813  # 2 × first positive root of tan y = y

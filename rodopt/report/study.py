@@ -45,12 +45,11 @@ from typing import Callable, Iterator, Optional
 
 import numpy as np
 
+from rodopt.atomic import atomic_write_text
 from rodopt.nlp.cache import clear_cache
 from rodopt.references import peers
 from rodopt.scene import Clamp, Free, Rod, Scene
 from rodopt.solve import solve
-
-from .atomic import atomic_write_text
 
 TIP = np.array([0.839358279175, -0.493457480397])  # α = 2 (elliptic integrals)
 TARGETS = (1e-6, 1e-8, 1e-10)
