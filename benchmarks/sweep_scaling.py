@@ -4,7 +4,8 @@ elliptic-integral reference (``rodopt.references.cantilever_tip_load``).
 
 Measured, each as interleaved repeats in one process (this machine's speed drifts):
 
-1. points/s on one core (``workers=1``, the sweep in this process) against a warm-started
+1. points/s on one core (``workers=1``, the sweep in this process; ``batch`` = 16 points
+   per IPOPT call, the default, and 1) against a warm-started
    ``scipy.integrate.solve_bvp`` loop at equal error (each α started from the previous
    α's mesh and solution; its tolerance the largest of a ladder that meets 1e-6);
 2. 2 local worker processes against 1 (target ≥ 1.8×);
@@ -39,8 +40,10 @@ from rodopt.references import cantilever_tip_load
 ROOT = Path(__file__).resolve().parents[1]
 ALPHAS = np.linspace(0.1, 10.0, 1000)
 TARGET = 1e-6
-#: the discretisation: three Richardson levels N, 2N, 4N (max tip error measured below)
-N, RICHARDSON = 20, 3
+#: the discretisation: three Richardson levels N, 2N, 4N, N the smallest of this ladder
+#: whose tip error meets TARGET on every 10th α (as solve_bvp's tolerance is chosen)
+N_LADDER, RICHARDSON = (12, 14, 16, 18, 20, 24), 3
+N = 20
 BVP_TOLS = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 CHUNKS = (1, 2, 5, 10, 25, 50, 125, 250)
 #: the throughput with stability verdicts is measured on the first this many points
@@ -203,12 +206,20 @@ def main() -> None:
             say(f"before {what}: other jobs kept the cores {100 * wait_idle(args.wait_idle):.0f} % busy")
 
     ref = reference_tips(ALPHAS)
-    # --- accuracy of the discretisation and of the peer
+    # --- accuracy of the discretisation and of the peer, each the cheapest that meets TARGET
+    global N
+    sub = slice(None, None, 10)
+    for n in N_LADDER:
+        d = rodopt.sweep(cantilever, {"alpha": ALPHAS[sub]}, n, richardson=RICHARDSON, stability=False, workers=1)
+        e = float(np.max(np.linalg.norm(d[["tip_x", "tip_y"]].to_numpy() - ref[sub], axis=1)))
+        say(f"rodopt N={n} richardson={RICHARDSON}: max tip error (every 10th alpha) {e:.2e}")
+        N = n
+        if e <= TARGET:
+            break
     df = run_sweep(workers=1)
     err_rodopt = float(np.max(np.linalg.norm(df[["tip_x", "tip_y"]].to_numpy() - ref, axis=1)))
     say(f"rodopt N={N} richardson={RICHARDSON}: max tip error over the 1000 alphas {err_rodopt:.2e}, "
         f"{int(df.success.sum())} converged, mean iterations {df.iterations.mean():.2f}")
-    sub = slice(None, None, 10)
     bvp_tol = None
     for tol in BVP_TOLS:
         e = float(np.max(np.linalg.norm(bvp_loop(ALPHAS[sub], tol) - ref[sub], axis=1)))
@@ -221,7 +232,7 @@ def main() -> None:
 
     # --- 1. one core vs solve_bvp, 2. two workers vs one (interleaved); a repeat during
     # which other jobs took more than 10 % of the machine is logged and not counted
-    one, two, bvp, one_stab, slowdown = [], [], [], [], []
+    one, two, bvp, one_stab, slowdown, single = [], [], [], [], [], []
     attempts = 0
     while len(one) < rep and attempts < 4 * rep:
         attempts += 1
@@ -229,20 +240,24 @@ def main() -> None:
         runs = [timed_own(lambda: run_sweep(workers=1)), timed_own(lambda: run_sweep(workers=2)),
                 timed_own(lambda: bvp_loop(ALPHAS, bvp_tol)),
                 timed_own(lambda: rodopt.sweep(cantilever, {"alpha": ALPHAS[:STABILITY_POINTS]}, N,
-                                               richardson=RICHARDSON, workers=1))]
+                                               richardson=RICHARDSON, workers=1)),
+                timed_own(lambda: run_sweep(workers=1, batch=1))]
         ext = max(r[1] for r in runs)
-        rates = [n / r[0] for n, r in zip((1000, 1000, 1000, STABILITY_POINTS), runs)]
+        rates = [n / r[0] for n, r in zip((1000, 1000, 1000, STABILITY_POINTS, 1000), runs)]
         slow = float(runs[1][2]["seconds"].mean() / runs[0][2]["seconds"].mean())  # a point, 2 workers vs 1
         say(f"repeat {attempts}: one core {rates[0]:.0f}, 2 workers {rates[1]:.0f}, solve_bvp {rates[2]:.0f}, "
-            f"one core with stability {rates[3]:.0f} points/s; other jobs took up to {100 * ext:.0f} % of the "
+            f"one core with stability {rates[3]:.0f}, one core one point per call {rates[4]:.0f} points/s; "
+            f"other jobs took up to {100 * ext:.0f} % of the "
             f"machine{' — not counted' if ext > 0.10 else ''}; a point took {slow:.2f}× as long in the 2 workers")
         if ext <= 0.10:
-            for lst, r in zip((one, two, bvp, one_stab, slowdown), (*rates, slow)):
+            for lst, r in zip((one, two, bvp, one_stab, single, slowdown), (*rates, slow)):
                 lst.append(r)
     if not one:
         raise SystemExit("no repeat ran on an idle machine; try again with --wait-idle")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]
     ratio_two = [b / a for a, b in zip(one, two)]
+    ratio_single = [a / b for a, b in zip(single, bvp)]
+    gain = [a / b for a, b in zip(one, single)]
     say(f"one core: {fmt_range(one)} points/s; solve_bvp loop {fmt_range(bvp)} points/s; "
         f"ratio {fmt_range(ratio_bvp, '{:.2f}')}")
     say(f"one core with stability: {fmt_range(one_stab)} points/s")
@@ -316,16 +331,19 @@ def main() -> None:
          "to minute, so ratios are taken pairwise.", "",
          "```", *info.get("lscpu", []), "```", "",
          f"The sweep: planar cantilever, tip load α = PL²/B at 1000 values from 0.1 to 10, N = {N} with "
-         f"Richardson over N, 2N, 4N (`richardson={RICHARDSON}`), warm-started along α (secant "
-         "predictor off: Richardson levels restart from the previous result), stability not computed "
-         "unless said.", "",
+         f"Richardson over N, 2N, 4N (`richardson={RICHARDSON}`), warm-started along α (the secant "
+         "predictor through the last two converged points, for all three levels), 16 points per IPOPT call "
+         "(`batch=16`, the default; `rodopt.solve_many`) unless said, stability not computed unless said.", "",
          "| what | result |", "|---|---|",
          f"| rodopt max tip error over the 1000 α (vs elliptic integrals) | {err_rodopt:.2e} |",
          f"| solve_bvp warm loop: tolerance, max tip error | {bvp_tol:g}, {err_bvp:.2e} |",
          f"| one core (`workers=1`), points/s | {fmt_range(one)} |",
          f"| one core with stability verdicts (first {STABILITY_POINTS} α), points/s | {fmt_range(one_stab)} |",
          f"| warm-started solve_bvp loop, points/s | {fmt_range(bvp)} |",
-         f"| rodopt / solve_bvp (pairwise) | {fmt_range(ratio_bvp, '{:.2f}')} |",
+         f"| rodopt / solve_bvp (pairwise; target ≥ 2, goal 3) | {fmt_range(ratio_bvp, '{:.2f}')} |",
+         f"| one core, one point per IPOPT call (`batch=1`), points/s | {fmt_range(single)} |",
+         f"| `batch=1` / solve_bvp (pairwise) | {fmt_range(ratio_single, '{:.2f}')} |",
+         f"| `batch=16` / `batch=1` (pairwise) | {fmt_range(gain, '{:.2f}')} |",
          f"| 2 local workers, points/s | {fmt_range(two)} |",
          f"| 2 workers / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_two, '{:.2f}')} |",
          f"| time of a point in the 2 workers / alone (both cores computing) | {fmt_range(slowdown, '{:.2f}')} |",
@@ -352,7 +370,8 @@ def main() -> None:
           "a tenth of the work.", "", "Log:", "", "```", *log, "```", ""]
     Path(args.out).write_text("\n".join(L))
     Path(args.out).with_suffix(".json").write_text(json.dumps(
-        {"machine": info, "one": one, "two": two, "point_slowdown": slowdown, "bvp": bvp, "one_stability": one_stab,
+        {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown, "bvp": bvp,
+         "one_stability": one_stab,
          "dask": dask_r,
          "local": local_r, "bvp_tol": bvp_tol, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
          "chunks": [[c, res] for c, res in rows], "fits": fits}, indent=1))

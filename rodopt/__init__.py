@@ -8,6 +8,7 @@ in ``docs/architecture.md``; this file is the public face.
 from .analysis.arclength import arclength_continuation
 from .analysis.continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
 from .analysis.sweep import sweep
+from .batch import solve_many
 from .discrete.energy import DiscreteEnergy, discrete_energy
 from .nlp.status import STATUSES
 from .problems.compare import Comparison, compare
@@ -19,7 +20,7 @@ from .solve import solve
 __all__ = [
     "Rod", "Scene", "Ring", "Clamp", "Pin", "Free", "UniformLoad", "PointLoad", "PointSupport",
     "Plane", "Cylinder", "Sphere",
-    "solve", "Result", "Reaction", "Stats", "Stability", "Verdict", "STATUSES",
+    "solve", "solve_many", "Result", "Reaction", "Stats", "Stability", "Verdict", "STATUSES",
     "discrete_energy", "DiscreteEnergy",
     "problem", "problem_names", "Problem", "compare", "Comparison",
     "continuation", "arclength_continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",

@@ -21,6 +21,7 @@ from typing import Optional
 
 import numpy as np
 
+from rodopt.batch import BATCH
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MODELS
 from rodopt.report.export import FORMATS as EXPORT_FORMATS
@@ -305,7 +306,8 @@ def cmd_study(args) -> int:
         raise ValueError(f"--repeat must be >= 1, got {args.repeat}")
     out = Path(args.out)
     check_output_dir(out, "--out")  # before minutes of timing: a file, read-only, ... -> exit 2
-    run(out, quick=args.quick, repeat=args.repeat)  # a failed write: ValueError naming the file
+    # a failed write: ValueError naming the file
+    run(out, quick=args.quick, repeat=args.repeat, progress=not args.no_progress)
     print(f"wrote {args.out}/speed-vs-error.md"
           + ("" if args.quick else f", {args.out}/convergence.md, {args.out}/stability.md"))
     return 0
@@ -380,7 +382,7 @@ def cmd_sweep(args) -> int:
     for opt, path in (("--plot", args.plot), ("--map", args.map)):
         if path:
             _check_out(path, FIGURE_FORMATS, opt)
-    for opt, v in (("--workers", args.workers), ("--chunk-size", args.chunk_size)):
+    for opt, v in (("--workers", args.workers), ("--chunk-size", args.chunk_size), ("--batch", args.batch)):
         if v is not None and v < 1:
             raise ValueError(f"{opt} must be >= 1, got {v}")
     if args.x is not None and args.x not in grid:
@@ -395,7 +397,7 @@ def cmd_sweep(args) -> int:
     try:
         table = prob.sweep(grid, args.N, out=args.out, workers=args.workers, scheduler=args.scheduler,
                            chunk_size=args.chunk_size, stability=not args.no_stability, resume=not args.fresh,
-                           progress=not args.json, **_solve_options(args))
+                           progress=not args.json, batch=args.batch, **_solve_options(args))
     except ImportError as exc:  # an optional dependency of sweeps is missing
         raise ValueError(str(exc)) from None
     attrs = table.attrs
@@ -525,6 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="results", help="output folder (default results)")
     s.add_argument("--quick", action="store_true", help="fewer N and no reports (smoke run)")
     s.add_argument("--repeat", type=int, default=7, help="repetitions per timing (median)")
+    s.add_argument("--no-progress", dest="no_progress", action="store_true",
+                   help="draw no progress bar on stderr (convergence and sweep draw none with --json)")
     s.set_defaults(func=cmd_study)
     s = sub.add_parser("sweep", help="solve a named problem over a grid of parameters, in parallel, resumable",
                        description=_para(*SWEEP_HELP), epilog=EXAMPLES["sweep"], formatter_class=fmt)
@@ -536,6 +540,8 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler, e.g. tcp://host:8786")
     s.add_argument("--chunk-size", dest="chunk_size", type=int, metavar="K",
                    help="points per task (default: from the time of the first point and the overhead of a task)")
+    s.add_argument("--batch", type=int, metavar="K", default=BATCH,
+                   help=f"points of a line per IPOPT call (default {BATCH}; 1: one point per call)")
     s.add_argument("--fresh", action="store_true", help="discard the checkpoints of an earlier sweep to --out")
     s.add_argument("--no-stability", dest="no_stability", action="store_true",
                    help="skip the stability verdicts (faster)")

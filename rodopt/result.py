@@ -249,6 +249,9 @@ class Result:
         The NLP point (for warm starts and the analyses); None if there is none.
     contact : Contact or None
         Contact forces, gaps and the contact set, for a scene with obstacles.
+    levels : tuple of Solution
+        A Richardson result's levels (N, 2N[, 4N]) as NLP points (an exact warm start
+        of the same levels); empty otherwise.
     stability : Stability
         Stability verdict, computed on first access (by the callable the solver handed
         over) and cached.
@@ -269,6 +272,7 @@ class Result:
     tangent_angles: Optional[np.ndarray] = None
     solution: Optional[Solution] = field(default=None, repr=False)
     contact: Optional[Contact] = field(default=None, repr=False)
+    levels: tuple = field(default=(), repr=False)
     analyse: Optional[Callable[[Solution], Stability]] = field(default=None, repr=False, compare=False)
 
     @cached_property

@@ -332,26 +332,71 @@ class Free:
     ----------
     force : (3,) float
         Dead force at the end, in force units.
-    moment : float
-        End moment about +z (planar scenes in the xy-plane only), in force × length.
-        Its work is ``moment · θ_end`` with the tangent angle ``θ_end`` tracked
-        continuously, so ``2πB/L`` rolls a cantilever into a full ring.
+    moment : float or (3,) float
+        A number: the end moment about +z (planar scenes in the xy-plane only), in
+        force × length; its work is ``moment · θ_end`` with the tangent angle ``θ_end``
+        tracked continuously, so ``2πB/L`` rolls a cantilever into a full ring.  A vector
+        ``(mx, my, mz)`` (world components) needs ``moment_kind="semi-tangential"``.
+    moment_kind : {None, "semi-tangential"}
+        ``"semi-tangential"``: the conservative end moment of potential ``−M·ψ``, ``ψ`` the
+        rotation vector of the end's material frame relative to the start clamp's
+        (``R_end R_start^T = exp([ψ]×)``), tracked continuously past ``|ψ| = π`` (the
+        potential is defined for ``|ψ| < 2π``).  It acts on the end section as the moment
+        ``J_r(ψ)^{-1} M`` (``J_r`` the right Jacobian of the rotation vector): equal to the
+        dead moment ``M`` whenever ``ψ ∥ M``, as for the helix of an isotropic rod
+        (``B2 = B3 = C``) under ``M`` alone, and different otherwise (see
+        ``docs/end-loads.md``; Argyris et al. 1979, Ziegler).  Needs a Clamp at the start
+        (without ``torque``).  A dead moment of fixed direction is refused: it is not
+        conservative.
+    arm : (3,) float, optional
+        A rigid arm fixed to the end section, in its material frame ``(t, d2, d3)``, length
+        units: ``force`` acts at ``x_end + R_end·arm`` (potential ``−F·(x_end + R_end·arm)``,
+        conservative: the arm turns with the end).  E.g. an axial pull on the axis of a
+        helical spring.
     """
 
     force: Vec3 = (0.0, 0.0, 0.0)
-    moment: float = 0.0
+    moment: Union[float, Vec3] = 0.0
+    moment_kind: Optional[str] = None
+    arm: Optional[Vec3] = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "force", vector3("Free.force", self.force))
         m = self.moment
-        if isinstance(m, (tuple, list, np.ndarray)):
+        if self.moment_kind is not None:
+            choice("Free.moment_kind", self.moment_kind, ("semi-tangential",))
+            if not isinstance(m, (tuple, list, np.ndarray)):
+                raise ValueError("Free.moment must be a vector (mx, my, mz) with moment_kind='semi-tangential', "
+                                 f"got {m!r}")
+            object.__setattr__(self, "moment", vector3("Free.moment", m))
+        elif isinstance(m, (tuple, list, np.ndarray)):
             raise ValueError(
                 "Free.moment must be a number (a moment about +z in a planar scene): a dead moment of "
                 "fixed direction at a free end in 3D is not conservative (Ziegler; Argyris et al. 1979: "
                 "its load stiffness is not symmetric), so no energy has it as its gradient and an "
-                "energy minimiser cannot apply it; use Clamp(..., torque=M) for an axial torque at an "
-                "end whose tangent is held")
-        object.__setattr__(self, "moment", finite_scalar("Free.moment", m))
+                "energy minimiser cannot apply it; use Free(moment=(mx, my, mz), "
+                "moment_kind='semi-tangential') for the conservative moment of potential −M·ψ, or "
+                "Clamp(..., torque=M) for an axial torque at an end whose tangent is held")
+        else:
+            object.__setattr__(self, "moment", finite_scalar("Free.moment", m))
+        if self.arm is not None:
+            object.__setattr__(self, "arm", vector3("Free.arm", self.arm))
+
+    @property
+    def planar_moment(self) -> float:
+        """The planar end moment about +z (0 for a semi-tangential moment)."""
+        return 0.0 if self.moment_kind is not None else float(self.moment)
+
+    @property
+    def semi_tangential(self) -> bool:
+        """Whether the end carries a nonzero semi-tangential moment."""
+        return self.moment_kind is not None and any(self.moment)
+
+    @property
+    def end_frame(self) -> bool:
+        """Whether the load needs the end section's frame (a semi-tangential moment or an
+        arm)."""
+        return self.moment_kind is not None or self.arm is not None
 
 
 @dataclass(frozen=True)
@@ -721,13 +766,38 @@ class Ring:
     normal : (3,) float
         Normal of the initial circle's plane (perpendicular to ``tangent``); the circle
         turns counter-clockwise about it, and it is the material director d2 there.
+    loads : tuple of UniformLoad and PointLoad
+        Dead loads, as on a ``Scene``; a ``PointLoad.at`` is an arc length in
+        ``[0, L)`` from ``position`` (``at = 0`` is the first node).  A free ring under
+        a net force has no equilibrium: their resultant must vanish.
 
     Notes
     -----
-    Rigid motions are removed by a gauge: the first node and the first edge's frame are
-    held at their positions on the initial regular polygon, and the node opposite stays
-    in the initial plane (no load acts on a ring, so the gauge carries no reaction at an
-    equilibrium).
+    Rigid motions are removed by a gauge at the first node (arc length 0): its position
+    is held; its tangent (the two edge tangents that meet there, interpolated to the
+    node) is held along ``tangent``; the node nearest arc length L/2 stays in the initial
+    plane; and the first edge's material frame does not spin about its tangent
+    (``rodopt.nlp.build.ring_gauge``).  The tangent is held *at the node*, where a
+    continuum reference that fixes the tangent at a point holds it, so a loaded ring
+    converges at O(h²) (holding the first edge put the gauge h/2 away: O(h)).
+
+    The gauge is not a support.  Where the loads balance — no net force (checked here)
+    and no net moment in the equilibrium's orientation — it carries no reaction
+    (``rodopt.nlp.build.gauge_reaction``).  Where they have a net moment there (a couple
+    on the initial circle, say: a free ring would turn until the forces line up), the
+    gauge holds the ring against it; such a point is no equilibrium and is not reported
+    as a success (status ``inaccurate``).  So orient the ring so that the loads balance
+    in it: e.g. a pair of opposite forces on the line through node 0, loads symmetric
+    about that line.  The same holds, to round-off, only on a mesh symmetric about node
+    0: with point loads rodopt puts a node at each (edges equal within each span, as on
+    a ``Scene``), so choose N so that the spans' edges are equal (e.g. N even for loads
+    at 0 and L/2).
+
+    The stability verdict is taken with the gauge held: it is the verdict of a ring
+    whose orientation is kept (as a reference's "clamped gauge" is).  Under dead loads a
+    free ring is also unstable to a rigid turn wherever the turn lowers the loads'
+    potential (a ring pinched by a dead pair, or standing on a dead point force, is);
+    the verdict does not see that.
     """
 
     rod: Rod
@@ -735,10 +805,12 @@ class Ring:
     position: Vec3 = (0.0, 0.0, 0.0)
     tangent: Vec3 = (1.0, 0.0, 0.0)
     normal: Vec3 = (0.0, 0.0, 1.0)
+    loads: Tuple[Union[UniformLoad, PointLoad], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.rod, Rod):
             raise ValueError(f"Ring.rod must be a rodopt.Rod, got {type(self.rod).__name__}")
+        self._check_loads()
         object.__setattr__(self, "turns", finite_scalar("Ring.turns", self.turns))
         object.__setattr__(self, "position", vector3("Ring.position", self.position))
         t = np.array(vector3("Ring.tangent", self.tangent, unit=True))
@@ -750,6 +822,47 @@ class Ring:
         n /= np.linalg.norm(n)
         object.__setattr__(self, "tangent", tuple(float(v) for v in t))
         object.__setattr__(self, "normal", tuple(float(v) for v in n))
+
+    def _check_loads(self) -> None:
+        loads = tuple(self.loads) if isinstance(self.loads, (list, tuple)) else (self.loads,)
+        for q in loads:
+            if not isinstance(q, (UniformLoad, PointLoad)):
+                raise ValueError("Ring.loads must contain rodopt.UniformLoad or rodopt.PointLoad, "
+                                 f"got {type(q).__name__}")
+        object.__setattr__(self, "loads", loads)
+        L = self.rod.length
+        ats = [q.at for q in self.point_loads]
+        for a in ats:
+            if not 0.0 <= a < L:
+                raise ValueError(f"PointLoad.at on a Ring must be in [0, L) = [0, {L:g}) (arc length from "
+                                 f"Ring.position, 0 the first node), got {a:g}")
+        if len(set(ats)) != len(ats):
+            raise ValueError(f"Ring.loads: two PointLoads at the same arc length ({sorted(ats)}); add their forces")
+        total = self.net_load
+        scale = max([float(np.max(np.abs(q.force))) for q in self.point_loads]
+                    + [L * float(np.max(np.abs(q.force_per_length))) for q in self.uniform_loads] + [0.0])
+        if float(np.max(np.abs(total))) > 1e-12 * scale:
+            raise ValueError(f"Ring.loads: the net load on a free ring must vanish (otherwise it has no "
+                             f"equilibrium: it accelerates away), got the resultant {tuple(total.tolist())} "
+                             "(point forces plus L × force_per_length); balance the loads")
+
+    @property
+    def uniform_loads(self) -> Tuple[UniformLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, UniformLoad))
+
+    @property
+    def point_loads(self) -> Tuple[PointLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, PointLoad))
+
+    @property
+    def net_load(self) -> np.ndarray:
+        """The resultant of the loads, (3,), in force units."""
+        total = np.zeros(3)
+        for q in self.point_loads:
+            total = total + np.asarray(q.force)
+        for q in self.uniform_loads:
+            total = total + self.rod.length * np.asarray(q.force_per_length)
+        return total
 
     @property
     def anchor(self) -> np.ndarray:

@@ -11,7 +11,7 @@ import numpy as np
 
 from rodopt.nlp.assemble import FEASIBILITY_TOL, Timing, assemble
 from rodopt.nlp.cache import get_nlp
-from rodopt.nlp.guess import initial_state, retwist, ring_state
+from rodopt.nlp.guess import initial_state, start_point
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import solve_levels
@@ -228,8 +228,8 @@ def _solve(scene, N, *, length_mode, variant, clamp, model, initial, tol, max_it
         if length_mode != "equal":
             raise ValueError("richardson needs length_mode='equal' (nodes at fixed arc lengths)")
         if isinstance(scene, Ring):
-            raise ValueError("richardson is not available for a Ring: its gauge (first edge of the "
-                             "regular N-gon) differs between N and 2N")
+            raise ValueError("richardson is not available for a Ring (the stacked levels start and "
+                             "report reactions as an open rod does); solve rings at one N")
         sts = [st.refined(2**k) for k in range(richardson)]
         for level in sts[1:]:
             check_edge_clamp_reach(scene, level)
@@ -246,24 +246,12 @@ def solve_structure(scene, st, p: np.ndarray, opts: dict, initial, graph: str, j
     t0 = time.perf_counter()
     nlp, reused = guarded_build(lambda: get_nlp(st, opts, graph, jit))
     build = 0.0 if reused else time.perf_counter() - t0
+    x0, warm = start_point(nlp, st, scene, initial)
     sol = initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
-    # the same variables: the same structure, or one that differs only in its self-contact
-    # pairs (rows, not variables)
-    warm = sol is not None and (sol.structure == st
-                                or replace(sol.structure, self_pairs=()) == replace(st, self_pairs=()))
-    if warm:
-        x0 = np.clip(sol.x, nlp.lbx, nlp.ubx)
-        if st.model == "framed" and sol.scene is not None:
-            x0 = nlp.pack(retwist(nlp.unpack(x0, sol.p), sol.scene, scene))
-    elif isinstance(initial, Solution):
-        raise ValueError("initial: a predicted NLP point must have the structure of this solve")
-    elif isinstance(scene, Ring):
-        x0 = nlp.pack(ring_state(scene, st.N, initial))
-    else:
-        x0 = nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal", nodes=st.node_fractions(),
-                                    directors=st.model == "framed"))
+    lam0 = (sol.lam_g if warm and opts.get("warm_start_init_point") == "yes" and sol.lam_g is not None
+            and len(sol.lam_g) == nlp.n_con else None)  # the multipliers too, when IPOPT is told to read them
     t1 = time.perf_counter()
-    x, lam_g, ipstats, status = run_solver(nlp, x0, p)
+    x, lam_g, ipstats, status = run_solver(nlp, x0, p, lam0)
     timing = Timing(build, time.perf_counter() - t1, reused, warm)
     return assemble(scene, st, nlp, p, x, lam_g, status, ipstats, timing)
 

@@ -71,3 +71,11 @@ def flag(name: str, value) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be True or False, got {value!r}")
     return bool(value)
+
+
+def integer(name: str, value, *, minimum: int = 0) -> int:
+    """``value`` as an int ≥ ``minimum`` (not a bool, not a float), else ``ValueError``
+    naming the field."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer ≥ {minimum}, got {value!r}")
+    return int(value)

@@ -109,3 +109,40 @@ def test_import_contracts_kept():
     exe = Path(sys.executable).parent / "lint-imports"
     run = subprocess.run([str(exe) if exe.exists() else "lint-imports"], cwd=ROOT, capture_output=True, text=True)
     assert run.returncode == 0, run.stdout[-2000:]
+
+
+#: the distributions of pyproject's ``dependencies``, by the name they are imported as
+CORE = {"casadi", "numpy", "scipy", "matplotlib", "tqdm", "mpmath", "tomli"}
+
+
+def _module_level_imports(tree: ast.Module) -> set:
+    """Top-level package names imported when the module is imported: its module-level
+    statements (and the bodies of module-level if/try blocks), not function bodies."""
+    out, todo = set(), list(tree.body)
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.add(node.module.split(".")[0])
+        elif isinstance(node, (ast.If, ast.Try)):
+            todo += node.body + node.orelse + getattr(node, "finalbody", [])
+            todo += [s for h in getattr(node, "handlers", []) for s in h.body]
+    return out
+
+
+def test_import_rodopt_needs_only_the_core_dependencies():
+    """Everything a module imports at import time is the standard library, rodopt or a
+    core dependency (``pip install rodopt`` without extras must import): optional
+    packages (pandas, dask, pyarrow, threadpoolctl, ...) are imported where they are used.
+    The pyproject list is checked against ``CORE`` too."""
+    text = (ROOT / "pyproject.toml").read_text()
+    for name in CORE:
+        assert f'"{name}>=' in text.split("[project.optional-dependencies]")[0], name
+    allowed = set(sys.stdlib_module_names) | CORE | {"rodopt"}
+    bad = {}
+    for path in PACKAGE.rglob("*.py"):
+        extra = _module_level_imports(ast.parse(path.read_text())) - allowed
+        if extra:
+            bad[str(path.relative_to(ROOT))] = sorted(extra)
+    assert bad == {}

@@ -92,3 +92,19 @@ def test_cache_dir_defaults(monkeypatch, tmp_path):
     monkeypatch.delenv("RODOPT_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert compiled.cache_dir() == tmp_path / "rodopt"
+
+
+def test_a_compiled_richardson_result_warm_starts_the_next_framed_point(cache):
+    """The levels of a compiled stack take the stacked parameter vector only through the
+    stack's post: a framed warm start (whose retwist unpacks each level) must not hand a
+    level the whole vector (it raised a CasADi shape error, and a sweep fell back to cold
+    starts).  The warm point must equal the cold one (the same NLP, IPOPT tol 1e-10)."""
+    def twisted(turns):
+        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                            end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    first = R.solve(twisted(0.2), 6, richardson=2, jit=True)
+    warm = R.solve(twisted(0.25), 6, richardson=2, jit=True, initial=first)
+    cold = R.solve(twisted(0.25), 6, richardson=2, jit=True)
+    assert first.success and warm.success and warm.stats.warm_start and warm.stats.model == "framed"
+    np.testing.assert_allclose(warm.positions, cold.positions, atol=1e-8)
+    assert warm.twist_energy == pytest.approx(cold.twist_energy, rel=1e-7)

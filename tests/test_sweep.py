@@ -17,6 +17,7 @@ import pytest
 from test_plotting import assert_image_not_blank
 
 import rodopt
+from rodopt.analysis import chunks as C
 from rodopt.analysis import sweep as S
 from rodopt.cli import main
 from rodopt.references import cantilever_tip_load
@@ -134,8 +135,8 @@ def test_bad_options_refused_before_solving(tmp_path):
 
 def test_warm_starts_from_the_neighbours_cut_iterations():
     grid = {"alpha": np.linspace(1.0, 8.0, 8)}
-    warm = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False)
-    cold = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False, warm=False)
+    warm = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False, batch=1)
+    cold = rodopt.sweep(cantilever, grid, 40, workers=1, stability=False, warm=False, batch=1)
     assert warm["success"].all() and cold["success"].all()
     assert list(warm["start"]) == ["default", "neighbour"] + ["secant"] * 6
     assert list(warm["warm_from"]) == [-1, 0, 1, 2, 3, 4, 5, 6]
@@ -145,7 +146,7 @@ def test_warm_starts_from_the_neighbours_cut_iterations():
 
 
 def test_a_failed_point_is_retried_from_the_neighbour_then_the_default(monkeypatch):
-    real = S.solve
+    real = C.solve
 
     def flaky(scene, N, initial=None, **kw):
         alpha = -scene.end.force[1]
@@ -156,8 +157,8 @@ def test_a_failed_point_is_retried_from_the_neighbour_then_the_default(monkeypat
             raise ValueError("refused warm start")
         return real(scene, N, initial=initial, **kw)
 
-    monkeypatch.setattr(S, "solve", flaky)
-    df = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0, 3.0, 4.0, 5.0]}, 20, workers=1, stability=False)
+    monkeypatch.setattr(C, "solve", flaky)
+    df = rodopt.sweep(cantilever, {"alpha": [1.0, 2.0, 3.0, 4.0, 5.0]}, 20, workers=1, stability=False, batch=1)
     assert df["success"].all()
     row3, row5 = df.iloc[2], df.iloc[4]
     assert (row3["start"], row3["attempts"], row3["warm_from"]) == ("neighbour", 2, 1)
@@ -333,6 +334,7 @@ def test_cli_other_bad_input_exits_2(capsys, tmp_path):
     base = ["sweep", "cantilever-tip-load", "--set", "alpha=1,2"]
     for extra, message in ((["--out", tmp_path / "x.txt"], "--out"),
                            (["--out", tmp_path / "x.csv", "--workers", 0], "--workers"),
+                           (["--out", tmp_path / "x.csv", "--batch", 0], "--batch"),
                            (["--out", tmp_path / "x.csv", "--map", tmp_path / "m.png"], "--map needs exactly two"),
                            (["--out", tmp_path / "x.csv", "--plot", tmp_path / "p.png", "--y", "nope"], "--y"),
                            (["--out", tmp_path / "x.csv", "--x", "angle"], "--x")):

@@ -28,13 +28,13 @@ from rodopt.nlp.status import make as make_status
 from rodopt.scene import Scene
 from rodopt.solve import is_far, moved_initial, moved_result, solve
 
-from .continuation import Branch, branch_of
+from .continuation import Branch, branch_of, progress_bar
 
 
 def arclength_continuation(make_scene: Callable[[float], Scene], start: float, stop: float,
                            N: int = 100, *, ds: float = 0.02, ds_max: float = 0.2,
                            max_steps: int = 400, tol: float = 1e-10, initial=None,
-                           progress: bool = False, **solve_options) -> Branch:
+                           progress: bool | Callable = False, **solve_options) -> Branch:
     """Follow the equilibria of ``make_scene(t)`` from ``t = start`` through folds until
     ``t`` leaves the interval between ``start`` and ``stop`` (at either end), recording
     stability at every point.
@@ -54,6 +54,10 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         Newton tolerance on the KKT residual.
     initial : optional
         Initial guess for the first (IPOPT) solve.
+    progress : bool or callable
+        True: a tqdm bar on stderr counting the points (the total is not known in
+        advance), with the parameter and the folds found; a callable gets ``(points,
+        max_steps + 1)`` after each point.  Default: nothing printed.
 
     Returns
     -------
@@ -145,6 +149,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
     folds = []
     lo_t, hi_t = min(start, stop), max(start, stop)
     complete, message = False, ""
+    bar = progress_bar(progress, None, "arclength")
     try:
         for _ in range(max_steps):
             while True:
@@ -167,8 +172,11 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
                              {"iter_count": it}, Timing(reused=True, warm=True))
             _ = res_t.stability
             pts.append((t, res_t))
-            if progress:
-                print(f"\rarclength: t = {t:.6g}, {len(pts)} points, folds {folds}", end="")
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(f"t={t:.6g}, folds {[round(f, 6) for f in folds]}", refresh=False)
+            elif callable(progress):
+                progress(len(pts), max_steps + 1)
             if it <= 3:
                 ds = min(ds * 1.5, ds_max)
             if (t - stop) * direction >= 0:
@@ -184,8 +192,9 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         message = f"interrupted after {len(pts)} points; folds at {folds}"
     except RuntimeError as exc:
         message = f"stopped after {len(pts)} points: {exc}; folds at {folds}"
-    if progress:
-        print()
+    finally:
+        if bar is not None:
+            bar.close()
     if d is not None:
         pts = [(t, moved_result(r, d, given(t))) for t, r in pts]
     branch = branch_of(pts, complete, message, time.perf_counter() - t0, True)

@@ -17,6 +17,7 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
+from rodopt.nlp.ipopt import CONTACT_WARM_START
 from rodopt.result import Result, Solution
 from rodopt.scene import Scene
 from rodopt.solve import solve
@@ -63,19 +64,32 @@ class Branch:
     folds: list = field(default_factory=list)
 
 
-def _progress(i: int, n: int, value: float, t0: float) -> None:
-    width = 30
-    done = int(width * i / max(n, 1))
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n}  value={value:.6g}  "
-                     f"{time.perf_counter() - t0:.1f}s")
-    if i == n:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+def progress_bar(progress, total, desc: str, unit: str = "pt", delay: float = 0.0):
+    """The tqdm bar on stderr of ``progress=True`` (as ``rodopt.sweep`` draws), or None.
+
+    Parameters
+    ----------
+    progress : bool or callable
+        True: a bar; False or a callable (called by the loop itself): no bar.
+    total : int or None
+        Steps in all (None: unknown, the bar counts).
+    desc : str
+        The bar's label.
+    unit : str
+        What a step is.
+    delay : float
+        Seconds before the bar appears (s): a loop that ends sooner prints nothing.
+    """
+    if progress is not True:
+        return None
+    from tqdm import tqdm  # a dependency; imported here so that solving never pays for it
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, dynamic_ncols=True, delay=delay)
 
 
 def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], N: int = 100, *,
-                 initial=None, stability: bool = True, progress: bool = False,
-                 max_halvings: int = 8, warm: bool = True, **solve_options) -> Branch:
+                 initial=None, stability: bool = True, progress: bool | Callable = False,
+                 max_halvings: int = 8, warm: bool = True, interior_warm: bool = True,
+                 **solve_options) -> Branch:
     """Follow the equilibrium branch of ``make_scene(v)`` for ``v`` in ``values``.
 
     Parameters
@@ -89,8 +103,9 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
         Initial guess for the first value (see ``solve``).
     stability : bool
         Compute the stability verdict at every point.
-    progress : bool
-        Draw a progress bar on stderr.
+    progress : bool or callable
+        True: a tqdm bar on stderr (values reached of ``len(values)``); a callable gets
+        ``(values reached, len(values))`` after each point.  Default: nothing printed.
     max_halvings : int
         How many times a failed step may be halved before the branch stops.
     warm : bool
@@ -98,6 +113,11 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
         point from ``initial`` (or the default guess): the way to follow a trivial branch
         (straight strut, straight twisted rod, circular ring) through its instability,
         since IPOPT's inertia correction slides off an unstable point when it has to move.
+    interior_warm : bool
+        For a scene with contact (inequality rows), solve the warm-started points with
+        ``rodopt.nlp.ipopt.CONTACT_WARM_START`` (a small initial barrier parameter, the
+        start's slacks kept; the caller's ``ipopt`` options take precedence); a point that
+        fails so is solved again with the plain options before the step is halved.
     **solve_options
         Passed to ``solve``.
 
@@ -114,6 +134,7 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
     complete, message = True, "branch complete"
     t0 = time.perf_counter()
     target_i = 0
+    bar = progress_bar(progress, len(values), "continuation")
     try:
         prev_guess = initial
         while target_i < len(values):
@@ -127,7 +148,13 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
                     guess = _predict(pts, v)
                 else:
                     guess = pts[-1][1] if pts else prev_guess
-                res = solve(make_scene(v), N, initial=guess, **solve_options)
+                scene = make_scene(v)
+                res = None
+                if interior_warm and warm and pts and _has_contact(scene):
+                    opts = dict(solve_options, ipopt={**CONTACT_WARM_START, **(solve_options.get("ipopt") or {})})
+                    res = solve(scene, N, initial=guess, **opts)
+                if res is None or not res.success:
+                    res = solve(scene, N, initial=guess, **solve_options)
                 if res.success:
                     break
                 if lo is None or halvings >= max_halvings:
@@ -144,11 +171,23 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
             pts.append((v, res))
             if v == target:
                 target_i += 1
-            if progress:
-                _progress(target_i, len(values), v, t0)
+                if bar is not None:
+                    bar.update(1)
+            if bar is not None:
+                bar.set_postfix_str(f"value={v:.6g}", refresh=False)
+            elif callable(progress):
+                progress(target_i, len(values))
     except KeyboardInterrupt:
         complete, message = False, f"interrupted after {len(pts)} points"
+    finally:
+        if bar is not None:
+            bar.close()
     return branch_of(pts, complete, message, time.perf_counter() - t0, stability)
+
+
+def _has_contact(scene) -> bool:
+    """Whether ``scene`` has inequality rows (obstacles or self-contact)."""
+    return bool(getattr(scene, "obstacles", ()) or getattr(scene, "self_contact", False))
 
 
 def _predict(pts, v: float):
@@ -158,9 +197,38 @@ def _predict(pts, v: float):
     if a is None or b is None or a.structure != b.structure or v1 == v0:
         return r1
     w = (v - v1) / (v1 - v0)
+    if b.structure.contact or b.structure.self_contact:
+        w = feasible_step(b, b.x - a.x, b.p - a.p, w)
+        if w == 0.0:
+            return r1
     # the predictor already extrapolates the twist: a point without a scene, so that
-    # solve() does not spread the turns a second time
-    return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w)
+    # solve() does not spread the turns a second time; it keeps the last point's
+    # multipliers (an interior-point warm start reads them, CONTACT_WARM_START)
+    return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w, b.lam_g)
+
+
+#: halvings of a secant step that would carry a node into an obstacle
+INSIDE_HALVINGS = 6
+
+
+def feasible_step(b: Solution, dx: np.ndarray, dp: np.ndarray, w: float) -> float:
+    """The largest ``w / 2^k`` (k ≤ ``INSIDE_HALVINGS``, else 0) at which the secant
+    point ``b + w·(dx, dp)`` keeps every inequality row (contact clearance) ≥ 0: a
+    predictor that carries a node through an obstacle makes the interior-point solver
+    restore feasibility first (measured: 21 iterations on the step where a cantilever's
+    tip first reaches a floor, against 2 from a feasible start)."""
+    nlp = b.nlp
+    if nlp is None or not all(hasattr(nlp, k) for k in ("constraint_values", "lbg", "ubg")):
+        return w
+    rows = np.isinf(nlp.ubg) & np.isfinite(nlp.lbg)
+    if not rows.any():
+        return w
+    for _ in range(INSIDE_HALVINGS + 1):
+        g = nlp.constraint_values(b.x + dx * w, b.p + dp * w)
+        if np.all(g[rows] >= nlp.lbg[rows]):
+            return w
+        w *= 0.5
+    return 0.0
 
 
 def branch_of(pts, complete: bool, message: str, seconds: float, stability: bool) -> Branch:

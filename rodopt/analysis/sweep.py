@@ -26,12 +26,10 @@ never by ``import rodopt``.
 """
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
 import os
-import socket
 import sys
 import time
 from collections import Counter, deque
@@ -42,34 +40,27 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rodopt.atomic import atomic_write_bytes
-from rodopt.result import Solution
-from rodopt.scene import Ring, Scene
+from rodopt.batch import BATCH
 from rodopt.solve import solve
+from rodopt.validate import integer
+
+from .chunks import COMPONENTS, ChunkTask, blas_limit, error_rows, is_problem, make_target, run_chunk, solve_target
 
 #: table formats, by the suffix of ``out``
 FORMATS = ("parquet", "csv")
-#: how a point was started: the secant predictor, a converged neighbour's exact variables,
-#: the default (or the user's ``initial``)
-STARTS = ("secant", "neighbour", "default")
 #: ``predictor`` choices: extrapolate the last two points, or restart from the last one
 PREDICTORS = ("secant", "previous")
 #: default chunk sizes stay within these bounds (see ``default_chunk_size``) ...
 CHUNK_BOUNDS = (4, 250)
 #: ... and below this many seconds of work
 CHUNK_SECONDS = 30.0
-#: converged results a chunk keeps for warm starts (memory: N = 1e5 is MBs per result)
-KEEP_RESULTS = 8
 #: the driver refuses the sweep as bad input if the scenes or solves of this many first
 #: points are all refused (ValueError); otherwise refused points are rows (status error)
 PROBE_POINTS = 25
-#: BLAS threads per worker while a chunk runs (see ``blas_limit``)
-BLAS_THREADS = 1
-#: reaction components in the table, per support
-COMPONENTS = ("fx", "fy", "fz", "mx", "my", "mz")
 #: the columns before the parameters and after them (reaction columns go between)
 HEAD = ("point", "line", "chunk")
 BODY = ("status", "success", "energy", "tip_x", "tip_y", "tip_z")
-TAIL = ("stability", "smallest_eigenvalue", "iterations", "attempts", "start", "warm_from",
+TAIL = ("stability", "smallest_eigenvalue", "iterations", "attempts", "start", "warm_from", "batch",
         "ipopt_seconds", "build_seconds", "seconds", "N", "model", "worker", "message")
 MANIFEST = "manifest.json"
 #: solve options that do not change a result, left out of the manifest (resuming with
@@ -249,194 +240,6 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     return int(max(lo, round(c)))
 
 
-# --------------------------------------------------------------------- a chunk, in a worker
-
-@dataclass
-class ChunkTask:
-    """What a worker needs to solve one chunk (pickled to it)."""
-
-    key: str
-    points: list         # [(index, line, params)]
-    make_scene: Callable
-    N: int
-    options: dict
-    stability: bool
-    warm: bool
-    predictor: str
-    initial: Any
-    names: tuple
-    scales: dict
-
-
-def is_problem(obj) -> bool:
-    """A ``make_scene`` may return a Scene/Ring, or an object with a ``scene`` and a
-    ``solve(N, **options)`` (a ``rodopt.Problem``: its own [solve] options and start)."""
-    return not isinstance(obj, (Scene, Ring)) and hasattr(obj, "scene") and callable(getattr(obj, "solve", None))
-
-
-def _target(make_scene, params):
-    obj = make_scene(**params)
-    if isinstance(obj, (Scene, Ring)) or is_problem(obj):
-        return obj
-    raise ValueError(f"make_scene returned {type(obj).__name__}, expected a rodopt.Scene, Ring or Problem")
-
-
-def _solve(target, N: int, options: dict, guess):
-    kw = dict(options)
-    if guess is not None:
-        kw["initial"] = guess
-    if is_problem(target):
-        return target.solve(N, **kw)
-    return solve(target, N, **kw)
-
-
-def _secant(prev, last, params: dict, names: tuple, scales: dict):
-    """The secant predictor at ``params`` from two converged points ``(params, Result)``
-    (None if their NLPs differ)."""
-    (p0, r0), (p1, r1) = prev, last
-    a, b = r0.solution, r1.solution
-    if a is None or b is None or a.structure != b.structure:
-        return None
-    num = den = 0.0
-    for k in names:
-        if k not in scales:
-            if not (p0[k] == p1[k] == params[k]):
-                return None
-            continue
-        d0, d1 = p1[k] - p0[k], params[k] - p1[k]
-        num, den = num + d1 * d0, den + d0 * d0
-    if den == 0.0:
-        return None
-    w = num / den
-    return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w)
-
-
-def _nan_row() -> dict:
-    return {"energy": math.nan, "tip_x": math.nan, "tip_y": math.nan, "tip_z": math.nan,
-            "stability": "unknown", "smallest_eigenvalue": math.nan, "iterations": -1,
-            "ipopt_seconds": math.nan, "build_seconds": math.nan, "model": ""}
-
-
-def _result_fields(res, stability: bool) -> dict:
-    row = {"status": res.status, "success": bool(res.success), "iterations": int(res.stats.iterations),
-           "ipopt_seconds": float(res.stats.solve_seconds), "build_seconds": float(res.stats.build_seconds),
-           "model": res.stats.model, "message": "" if res.success else res.message}
-    if not res.success:  # no equilibrium: no numbers that could be mistaken for one
-        return {**_nan_row(), **row}
-    tip = np.asarray(res.tip, dtype=float)
-    row.update(energy=float(res.energy), tip_x=float(tip[0]), tip_y=float(tip[1]), tip_z=float(tip[2]))
-    for name, r in res.reactions.items():
-        for c, v in zip(COMPONENTS, (*np.asarray(r.force, float), *np.asarray(r.moment, float))):
-            row[f"{name}_{c}"] = float(v)
-    row["stability"], row["smallest_eigenvalue"] = "not computed", math.nan
-    if stability:
-        try:
-            st = res.stability
-            row["stability"], row["smallest_eigenvalue"] = str(st.verdict), float(st.smallest)
-        except Exception as exc:  # noqa: BLE001 - a failed analysis is reported, not fatal
-            row["stability"], row["message"] = "unknown", f"stability analysis failed: {exc}"
-    return row
-
-
-def blas_limit():
-    """One BLAS thread while a chunk runs (``threadpoolctl``, in the ``sweep`` extra):
-    the workers already use every core, and OpenBLAS's own threads then fight them —
-    IPOPT's (CasADi's bundled OpenBLAS, under MUMPS) and numpy's on the stability
-    analysis's small dense matrices (eigh of 40×40 measured 10× slower with 2 threads on
-    2 cores).  Dask's nanny already starts its workers with ``OPENBLAS_NUM_THREADS=1``."""
-    try:
-        import threadpoolctl
-    except ImportError:  # pragma: no cover - the extra brings it
-        return contextlib.nullcontext()
-    _register_casadi_openblas(threadpoolctl)
-    return threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
-
-
-_CASADI_BLAS = []
-
-
-def _register_casadi_openblas(threadpoolctl) -> None:
-    """Let threadpoolctl find the OpenBLAS CasADi ships (``libcasadi-tp-openblas``)."""
-    if _CASADI_BLAS:
-        return
-
-    class CasadiOpenBLAS(threadpoolctl.OpenBLASController):
-        filename_prefixes = ("libcasadi-tp-openblas",)
-
-    threadpoolctl.register(CasadiOpenBLAS)
-    _CASADI_BLAS.append(CasadiOpenBLAS)
-
-
-def run_chunk(task: ChunkTask) -> list:
-    """Solve the points of ``task`` in order (in a worker); one row dict per point, never
-    an exception for a point (a failure is a row with its status)."""
-    with blas_limit():
-        return _run_points(task)
-
-
-def _run_points(task: ChunkTask) -> list:
-    worker = f"{socket.gethostname()}:{os.getpid()}"
-    converged: deque = deque(maxlen=KEEP_RESULTS)  # (position in chunk, index, line, params, Result)
-    rows = []
-    richardson = task.options.get("richardson") is not None
-    for pos, (index, line, params) in enumerate(task.points):
-        t0 = time.perf_counter()
-        base = {"point": index, "line": line, "chunk": task.key, **params, "N": task.N, "worker": worker}
-        try:
-            target = _target(task.make_scene, params)
-        except Exception as exc:  # noqa: BLE001
-            rows.append({**base, **_nan_row(), "status": "error", "success": False, "attempts": 0,
-                         "start": "none", "warm_from": -1, "seconds": time.perf_counter() - t0,
-                         "message": f"make_scene: {type(exc).__name__}: {exc}"})
-            continue
-        starts = []
-        if task.warm and converged:
-            last = converged[-1]
-            if (task.predictor == "secant" and not richardson and len(converged) >= 2
-                    and last[0] == pos - 1 and converged[-2][0] == pos - 2 and last[2] == line == converged[-2][2]):
-                guess = _secant(converged[-2][3:], last[3:], params, task.names, task.scales)
-                if guess is not None:
-                    starts.append(("secant", guess, last[1]))
-            near = min(reversed(converged), key=lambda c: _dist(c[3], params, task.names, task.scales))
-            starts.append(("neighbour", near[4], near[1]))
-        starts.append(("default", task.initial, -1))
-        kept, errors = None, []  # the last solve that returned: (result, start, source)
-        for attempt, (kind, guess, source) in enumerate(starts, 1):
-            try:
-                res = _solve(target, task.N, task.options, guess)
-            except Exception as exc:  # noqa: BLE001 - e.g. a scene the solver refuses at this point
-                errors.append(f"{kind} start: {type(exc).__name__}: {exc}")
-                continue
-            kept = (res, kind, source)
-            if res.success:
-                break
-        if kept is None:
-            rows.append({**base, **_nan_row(), "status": "error", "success": False, "attempts": attempt,
-                         "start": kind, "warm_from": source, "seconds": time.perf_counter() - t0,
-                         "message": "; ".join(errors)})
-            continue
-        res, kind, source = kept
-        row = {**base, **_result_fields(res, task.stability), "attempts": attempt, "start": kind,
-               "warm_from": source}
-        if errors and not res.success:
-            row["message"] = "; ".join([row["message"], *errors])
-        if res.success:
-            converged.append((pos, index, line, params, res))
-        row["seconds"] = time.perf_counter() - t0
-        rows.append(row)
-    return rows
-
-
-def _dist(pa: dict, pb: dict, names: tuple, scales: dict) -> float:
-    return sum(((pa[k] - pb[k]) / scales[k]) ** 2 if k in scales else float(pa[k] != pb[k]) for k in names)
-
-
-def _error_rows(task: ChunkTask, message: str) -> list:
-    return [{"point": i, "line": line, "chunk": task.key, **params, **_nan_row(), "status": "error",
-             "success": False, "attempts": 0, "start": "none", "warm_from": -1, "seconds": math.nan,
-             "N": task.N, "worker": "", "message": message} for i, line, params in task.points]
-
-
 # ------------------------------------------------------------------------- checkpoints
 
 def describe(fn) -> str:
@@ -579,7 +382,7 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
     first = None
     for params in grid.points[:PROBE_POINTS]:
         try:
-            target = _target(make_scene, params)
+            target = make_target(make_scene, params)
         except TypeError as exc:
             raise ValueError(f"make_scene(**{{{', '.join(map(repr, grid.names))}}}) failed: {exc}") from None
         except ValueError as exc:
@@ -592,7 +395,7 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
                 raise ValueError(f"solve options: {exc}") from None
         t0 = time.perf_counter()
         try:
-            res = _solve(target, N, options, initial)
+            res = solve_target(target, N, options, initial)
         except ValueError as exc:
             first = first or exc
             continue
@@ -612,7 +415,7 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
 def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, workers: Optional[int] = None,
           scheduler=None, chunk_size: Optional[int] = None, along: Optional[str] = None,
           stability: bool = True, warm: bool = True, predictor: str = "secant", initial=None,
-          resume: bool = True, progress=False, retries: int = 2, **solve_options):
+          resume: bool = True, progress=False, retries: int = 2, batch: int = BATCH, **solve_options):
     """Solve ``make_scene(**params)`` at every point of ``grid``; one table row per point.
 
     Parameters
@@ -644,6 +447,11 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         Compute each point's stability verdict and smallest reduced eigenvalue.
     warm : bool
         Warm-start from the neighbours (False: every point from ``initial``).
+    batch : int
+        Points of a line solved together in one IPOPT call (``rodopt.solve_many``), all
+        from the nearest converged neighbour; each is still checked on its own, and a
+        point that fails in a batch is solved alone (secant, neighbour, default).  1: one
+        point per call, each from the secant predictor of the two before it.
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line, or from the last
         point (``richardson`` always uses the last point).
@@ -667,7 +475,9 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         ``energy``, ``tip_x/y/z``, ``<support>_fx … _mz`` (force and moment of each
         support), ``stability``, ``smallest_eigenvalue``, ``iterations`` (of the solve
         kept), ``attempts``, ``start`` (secant / neighbour / default), ``warm_from`` (the
-        point it started from, −1 if none), ``ipopt_seconds`` (the IPOPT call kept),
+        point it started from, −1 if none), ``batch`` (points in the IPOPT call that
+        solved it: 1 alone, 0 for none), ``ipopt_seconds`` (the IPOPT call kept, or the
+        point's share of its batch's),
         ``build_seconds``, ``seconds`` (the point in all: scene, attempts, stability),
         ``N``, ``model``, ``worker`` (host:pid), ``message``.  Physical values are NaN
         where the point did not converge.  ``df.attrs``: ``complete`` (False if
@@ -689,6 +499,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
     if "initial" in solve_options:
         raise ValueError("initial is a keyword of sweep itself")
+    batch = integer("batch", batch, minimum=1)
     path, fmt = check_out(out) if out is not None else (None, None)
     runner = open_runner(workers, scheduler)  # a pool starts its processes at the first chunk
     complete, message, clean = False, "", False
@@ -707,7 +518,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds)
         # a chunk is named by its first point: unique across resumed runs too
         tasks = [ChunkTask(f"c{chunk[0]:06d}", [(i, _line_of(g, i), g.points[i]) for i in chunk], make_scene, N,
-                           solve_options, stability, warm, predictor, initial, g.names, g.scales)
+                           solve_options, stability, warm, predictor, initial, g.names, g.scales, batch)
                  for chunk in plan_chunks(g, remaining, size)]
         complete, message = _run(runner, tasks, store, done, len(g.points), progress, retries)
         clean = True
@@ -762,7 +573,7 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
                         queue.appendleft(task)
                         continue
                     why = "worker lost" if lost else "task failed"
-                    rows = _error_rows(task, f"{why} {failures[task.key]} times running this chunk: "
+                    rows = error_rows(task, f"{why} {failures[task.key]} times running this chunk: "
                                              f"{type(exc).__name__}: {exc}")
                 if store is not None:
                     store.write(rows)

@@ -21,6 +21,7 @@ from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 from . import stability as stab
 from .build import RodNLP
 from .cache import cached
+from .end_loads import rotation_failure
 from .parameters import FIXED_SIZE, bending_scale, param_slices, scene_parameters
 from .state import EdgeState
 from .status import Status
@@ -47,21 +48,32 @@ def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]
     """``(residual, force scale, round-off)``: ``‖∇ₓL‖∞ / h`` over the components off
     their bounds, the largest load or reaction entry, and the round-off floor of the
     residual (all nondimensional, see ``STATIONARITY_RTOL``)."""
+    r, force, roundoff = stationarity_many(nlp, x[None], p[None], post.dLdx[None], post.dLdp[None])
+    return float(r[0]), float(force[0]), float(roundoff[0])
+
+
+def stationarity_many(nlp, x: np.ndarray, p: np.ndarray, dLdx: np.ndarray, dLdp: np.ndarray) -> tuple:
+    """``stationarity`` of K points at once: ``x`` (K, n), ``p`` (K, n_p) and their
+    ``∇ₓL`` (K, n) and ``∂L/∂p`` (K, n_p); three (K,) arrays."""
     N = nlp.st.N
-    g = np.abs(post.dLdx)
+    g = np.abs(dLdx)
     if np.isfinite(nlp.lbx).any() or np.isfinite(nlp.ubx).any():
-        g = g[(x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7)]
-    r = float(g.max(initial=0.0)) * N
-    loads = float(np.abs(p[_FORCE_INDEX]).max())
-    force = max(loads, float(np.abs(post.dLdp).max(initial=0.0)))
-    roundoff = _EPS10 * N * N * max(1.0, float(np.abs(x).max(initial=0.0)))
+        g = np.where((x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7), g, 0.0)
+    r = g.max(axis=1, initial=0.0) * N
+    force = np.maximum(np.abs(p[:, _FORCE_INDEX]).max(axis=1), np.abs(dLdp).max(axis=1, initial=0.0))
+    roundoff = _EPS10 * N * N * np.maximum(1.0, np.abs(x).max(axis=1, initial=0.0))
     return r, force, roundoff
 
 
 def violation(nlp, x: np.ndarray, g: np.ndarray) -> float:
     """Largest violation of the constraint rows ``g`` and of the variable bounds."""
-    viol = float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), initial=0.0))
-    return max(viol, float(np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), initial=0.0)))
+    return float(violation_many(nlp, x[None], g[None])[0])
+
+
+def violation_many(nlp, x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``violation`` of K points: ``x`` (K, n), ``g`` (K, m) → (K,)."""
+    viol = np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), axis=1, initial=0.0)
+    return np.maximum(viol, np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), axis=1, initial=0.0))
 
 
 def checked_status(status: Status, finite: bool, viol: float,
@@ -339,7 +351,11 @@ def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: Statu
             residual = stationarity(nlp, x, p, post)
     else:
         post = None
-    return checked_status(status, finite, viol, residual), post, viol, finite
+    status = checked_status(status, finite, viol, residual)
+    why = rotation_failure(nlp.st, nlp.slices, x, p) if finite else None
+    if why:  # the end loads' own conditions (rodopt.nlp.end_loads): say so rather than IPOPT's advice
+        status = make_status("failed", why, status.ipopt)
+    return status, post, viol, finite
 
 
 def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.ndarray,

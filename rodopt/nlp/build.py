@@ -30,8 +30,18 @@ import numpy as np
 from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
+from .end_loads import ROTATION_BOUND, end_load_parameters, end_load_work, ghost_frame, lifted_rotation_vector
 from .ipopt import bounds_dm, solver_options
-from .parameters import FIXED_SIZE, OBSTACLE_SIZE, natural_size, param_slices, point_size, shared_size
+from .parameters import (
+    END_LOAD_SIZE,
+    FIXED_SIZE,
+    OBSTACLE_SIZE,
+    end_load_offset,
+    natural_size,
+    param_slices,
+    point_size,
+    shared_size,
+)
 from .state import EdgeState
 from .structure import Structure
 
@@ -79,6 +89,7 @@ class _Rows:
         self.g: list = []
         self.lb: list = []
         self.ub: list = []
+        self.gauge: Optional[slice] = None  # a ring's gauge rows (``ring_gauge``)
 
     def add(self, expr, n: int, lb=0.0, ub=0.0) -> None:
         self.g.append(expr)
@@ -122,6 +133,8 @@ def variable_layout(st: Structure) -> tuple[dict, np.ndarray, np.ndarray]:
         rows.append(("spin_s", 1, -inf, inf))
     if st.end_torque:
         rows.append(("spin_e", 1, -inf, inf))
+    if st.end_load:  # the free end's ghost frame on its chart (rodopt.nlp.end_loads)
+        rows.append(("end_rotation", 3, -inf, inf))
     for k, (_, slides) in enumerate(st.point_supports):
         if slides:
             rows.append((f"sigma_p{k}", 1, -inf, inf))
@@ -265,7 +278,8 @@ def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, 
         shape += ca.sum2(-2.0 * ca.sin(0.5 * (dirs.theta[:, 1:] - dirs.theta[:, :-1])) * K2[:, 1:N]
                          + 0.5 * Tn * K2[:, 1:N] ** 2)
     for tag, kind, form in (("s", st.start, st.start_form), ("e", st.end, st.end_form)):
-        if kind != "clamp" or form != "node":
+        ghost = tag == "e" and bool(st.end_load)  # a free end's ghost frame (rodopt.nlp.end_loads)
+        if not ghost and (kind != "clamp" or form != "node"):
             continue
         k = 0 if tag == "s" else N - 1
         c = ca.cos(dirs.theta[:, k] - P[f"angle_{tag}"]) if planar else ca.dot(T[:, k], P[f"tan_{tag}"])
@@ -310,8 +324,8 @@ def elastic_energy(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, 
     if K is not None:
         # ½ Σ (m − τ̂T)²/T − ½ Σ m²/T = Σ (−τ̂ m + ½ τ̂² T); the 2× here cancels the ½ below
         tw += ca.sum2(-2.0 * Kt[:, 1:N] * m_int + Tn * Kt[:, 1:N] ** 2)
-    if ring:
-        closure = (T[:, -1], D[:, -1], P["tan_s"], P["nor_e"])
+    if ring:  # edge N closes onto edge 1, whose director is turned by the total twist 2π·turns
+        closure = (T[:, -1], D[:, -1], T[:, 0], spun_director(T[:, 0], D[:, 0], P["angle_e"]))
         m_close = geometry.frame_twist(*closure)
         tw += en.twist_node(m_close, r[:, -1], r[:, 0])
         Tc = 0.5 * (r[:, -1] + r[:, 0])
@@ -332,6 +346,18 @@ def load_work(st: Structure, V: dict, P: dict, dirs: Directions, r, x0, xN, rows
     W = ca.dot(P["force_s"][:dim], x0) + ca.dot(P["force_e"][:dim], xN)
     if st.end_moment:
         W += P["moment_e"] * V["theta_end"]
+    if st.end_load:  # P["tan_e"], P["nor_e"] are the ghost frame (RodNLP)
+        E = end_load_parameters(P.vector(end_load_offset(st), END_LOAD_SIZE))
+        W += end_load_work(st, V["end_rotation"], E, P["force_e"], P["tan_e"], P["nor_e"])
+        if st.end_load == "semi-tangential":
+            # ψ stays in the potential's domain |ψ| < 2π, and the end section within 90° of
+            # the last edge (trace of their relative rotation ≥ 1): both rows are inactive at
+            # an equilibrium (the half cell turns by O(h)) and make it harder for IPOPT's
+            # first steps to wind the section about itself (rodopt.nlp.end_loads)
+            rows.add(ca.dot(V["end_rotation"], V["end_rotation"]), 1, lb=-np.inf, ub=ROTATION_BOUND**2)
+            tg, dg, TN, DN = P["tan_e"], P["nor_e"], dirs.T[:, -1], dirs.D[:, -1]
+            rows.add(ca.dot(tg, TN) + ca.dot(dg, DN) + ca.dot(ca.cross(tg, dg), ca.cross(TN, DN)), 1,
+                     lb=1.0, ub=np.inf)
     for tag, on in (("s", st.start_torque), ("e", st.end_torque)):
         if on:  # a dead axial torque works on the clamp frame's rotation about its tangent
             W += P[f"torque_{tag}"] * V[f"spin_{tag}"]
@@ -450,6 +476,46 @@ def unit_constraints(st: Structure, dirs: Directions, rows: _Rows) -> slice:
     return slice(u0, len(rows))
 
 
+def ring_gauge(st: Structure, P: dict, dirs: Directions, r, x0, xN, rows: _Rows) -> None:
+    """A ring's closure ``x_N = x_0`` and the gauge of its rigid motion, all at node 0:
+    its position is the parameter ``x_0``; its tangent — ``r_1 t_N + r_N t_1``, the two
+    edge tangents that meet there interpolated to it — lies along ``tan_s`` (2 rows); the
+    node nearest arc length L/2 stays in the plane normal to ``gauge`` (the rotation about
+    ``tan_s``; a far node keeps the row well conditioned); and edge 1's director does not
+    spin about its tangent (the uniform spin of the material frame, a symmetry of an
+    isotropic straight ring).  The tangent is held at the node, where a continuum
+    reference holds it, so a loaded ring converges at O(h²) (holding edge 1 instead put
+    the gauge h/2 away: O(h)).  Where the loads balance (no net force, and no net moment
+    in the equilibrium's orientation) these rows carry no reaction (``gauge_reaction``);
+    ``rows.gauge`` records them, and rodopt's stationarity check leaves their multipliers
+    out (``RodNLP``), so a point that only the gauge holds is no success."""
+    dim, T, n, t0 = st.dim, dirs.T, P["gauge"], P["tan_s"]
+    rows.add(xN - x0, dim)
+    g0 = len(rows)
+    # t_N and t_1 are the tangents at −r_N/2 and r_1/2: interpolated to the node
+    b = r[0, 0] * T[:, -1] + r[0, -1] * T[:, 0]
+    rows.add(ca.vertcat(ca.dot(b, ca.cross(n, t0)), ca.dot(b, n)), 2)
+    rows.add(ca.dot(n, node_position(dim, x0, dirs, r, ring_far_node(st)) - x0), 1)
+    rows.add(ca.dot(dirs.D[:, 0], ca.cross(T[:, 0], P["nor_s"])), 1)
+    rows.gauge = slice(g0, len(rows))
+
+
+def ring_far_node(st: Structure) -> int:
+    """The node of a ring nearest arc length L/2 (the gauge's plane row)."""
+    return int(np.argmin(np.abs(st.node_fractions() - 0.5)))
+
+
+def gauge_reaction(p: np.ndarray, dLdp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(force, moment)`` (3,) each, nondimensional (B/L², B/L), that a ring's gauge
+    (``ring_gauge``) exerts, from ∂L/∂p of its parameters (envelope theorem, as for the
+    reactions of supports): the force from its point, the moment about it from its
+    directions (``Σ d × ∂L/∂d``).  A free ring is in equilibrium only where both vanish
+    (to the solver's tolerance): a nonzero moment means the loads would turn it."""
+    ps = param_slices()
+    moment = sum(np.cross(p[ps[k]], dLdp[ps[k]]) for k in ("tan_s", "nor_s", "gauge"))
+    return np.asarray(dLdp[ps["pos_s"]], dtype=float), np.asarray(moment, dtype=float)
+
+
 def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ratio, x0, xN,
                         rows: _Rows):
     """The end support's position, a ring's gauge and the length rows; returns the
@@ -459,13 +525,7 @@ def support_constraints(st: Structure, V: dict, P: dict, dirs: Directions, r, ra
         sig = V["sigma_e"] if st.end_slide else 0.0
         rows.add(xN - (P["pos_e"][:dim] + sig * P["slide_e"][:dim]), dim)
     if st.start == "ring":
-        # closure x_N = x_0, and the gauge of the remaining symmetry (rigid rotation about
-        # edge 1 combined with a uniform counter-rotation of the material frame): the node
-        # opposite edge 1 stays in the initial plane (a far node keeps the row well
-        # conditioned); its multiplier vanishes at an equilibrium
-        rows.add(xN - P["pos_e"][:dim], dim)
-        half = N // 2
-        rows.add(ca.dot(P["gauge"], ca.sum2(ca.repmat(r[:, :half], 3, 1) * dirs.T[:, :half])), 1)
+        ring_gauge(st, P, dirs, r, x0, xN, rows)
     base = FIXED_SIZE + 3 * len(st.point_loads)
     for k, (j, slides) in enumerate(st.point_supports):
         q, d = P.vector(base + 6 * k, 3)[:dim], P.vector(base + 6 * k + 3, 3)[:dim]
@@ -527,6 +587,9 @@ class RodNLP:
             if on:  # the clamp's director, turned by the variable angle about the tangent
                 P[f"nor_{tag}"] = spun_director(P[f"tan_{tag}"], P[f"nor_{tag}"], V[f"spin_{tag}"])
         dirs = edge_directions(st, V, P)
+        if st.end_load:  # the free end's frame: a ghost frame on its chart, as a node clamp's
+            E = end_load_parameters(P.vector(end_load_offset(st), END_LOAD_SIZE))
+            P["tan_e"], P["nor_e"] = ghost_frame(st, V["end_rotation"], E, dirs.T, dirs.D)
         r, ratio = edge_lengths(st, V)
         x0, xN = end_points(st, V, P, dirs, r)
         E_bend, E_twist = elastic_energy(st, V, P, dirs, r, ratio, K)
@@ -553,8 +616,14 @@ class RodNLP:
         # that error times N² (a straight rod's bending energy came out −1e-8)
         if st.model != "planar":
             E_bend, E_twist = elastic_energy(st, V, P, unit_directions(st, dirs, P), r, ratio, K)
+        # a ring's gauge is no support: a point is an equilibrium only if the gauge rows carry
+        # nothing, so rodopt's stationarity check sees ∇ₓL without them (a gauge that holds
+        # the ring against a net moment of the loads makes it fail: not a false success)
+        free = self.lagrangian
+        if rows.gauge is not None:
+            free = free - ca.dot(self.lam_g[rows.gauge], self.g[rows.gauge])
         outs = [E_bend, E_twist, W, x0, self.g, ca.gradient(self.lagrangian, p),
-                ca.gradient(self.lagrangian, self.x)]
+                ca.gradient(free, self.x)]
         self.post_sizes = [int(o.numel()) if hasattr(o, "numel") else 1 for o in outs]
         self.post_flat = ca.vertcat(*[ca.vec(o) if isinstance(o, S) else S(o) for o in outs])
 
@@ -629,6 +698,8 @@ def pack(nlp, s: EdgeState) -> np.ndarray:
         x[sl["x0"]] = s.x0[: st.dim]
     if "theta_end" in sl:
         x[sl["theta_end"]] = s.theta[-1]
+    if "end_rotation" in sl and st.end_load == "semi-tangential":
+        x[sl["end_rotation"]] = lifted_rotation_vector(s.dirs, s.d2)  # the branch the rod selects
     if "node" in sl:
         x[sl["node"]] = s.positions[1:, : st.dim].reshape(-1)
     for k, tag in enumerate("se"):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from typing import Callable
 
+from .batch import BatchNLP
 from .build import RodNLP
 from .compiled import compiled_nlp
 from .stack import StackedNLP
@@ -40,6 +41,16 @@ def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple:
     def build():
         return compiled_nlp(list(structures), ipopt) if jit else StackedNLP(structures, ipopt)
     return cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)
+
+
+def get_batch(structures: list, K: int, ipopt: dict) -> tuple:
+    """The ``BatchNLP`` of K points of these structures (one, or Richardson levels) and
+    whether it was cached (always symbolic: a batch maps the point's MX graph)."""
+    def build():
+        base = (get_nlp(structures[0], ipopt)[0] if len(structures) == 1
+                else get_stacked(structures, ipopt)[0])
+        return BatchNLP(base, K, ipopt)
+    return cached(("batch", tuple(structures), int(K), tuple(sorted(ipopt.items()))), build)
 
 
 def clear_cache() -> None:

@@ -9,6 +9,7 @@ linearly so that the winding number of the clamps (``turns``) is kept.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
@@ -294,6 +295,37 @@ def _resample(P: np.ndarray, s: np.ndarray) -> np.ndarray:
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     u = s / s[-1] * cum[-1]
     return np.column_stack([np.interp(u, cum, P[:, k]) for k in range(3)])
+
+
+def warm_start(nlp, st, sol, scene, x0: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
+    """The exact start ``x`` (n,) from the NLP point ``sol`` (a ``Solution``) for the NLP
+    ``nlp`` of structure ``st`` solving ``scene``, or None if their variables differ: the
+    same structure, or one that differs only in its self-contact pairs (rows, not
+    variables).  The clamps' turns are moved to ``scene`` (``retwist``; ``x0``: the point's
+    first node if known, as ``RodNLP.unpack`` takes it)."""
+    if sol is None or not (sol.structure == st
+                           or replace(sol.structure, self_pairs=()) == replace(st, self_pairs=())):
+        return None
+    x = np.clip(sol.x, nlp.lbx, nlp.ubx)
+    if st.model == "framed" and sol.scene is not None:
+        x = nlp.pack(retwist(nlp.unpack(x, sol.p, x0), sol.scene, scene))
+    return x
+
+
+def start_point(nlp, st, scene, initial) -> tuple:
+    """The start ``(x0, warm)`` of a single solve of ``scene`` by ``nlp`` (structure
+    ``st``): the exact NLP point of a ``Result``/``Solution`` of the same variables
+    (``warm``), else ``initial`` as a curve (``initial_state``; ``ring_state`` for a Ring)."""
+    sol = initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
+    x0 = warm_start(nlp, st, sol, scene)
+    if x0 is not None:
+        return x0, True
+    if isinstance(initial, Solution):
+        raise ValueError("initial: a predicted NLP point must have the structure of this solve")
+    if isinstance(scene, Ring):
+        return nlp.pack(ring_state(scene, st.N, initial)), False
+    return nlp.pack(initial_state(scene, st.N, initial, equal=st.length_mode == "equal",
+                                  nodes=st.node_fractions(), directors=st.model == "framed")), False
 
 
 def retwist(state: EdgeState, old: Scene, new: Scene) -> EdgeState:

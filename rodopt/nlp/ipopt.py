@@ -24,6 +24,17 @@ MAX_ITER_LIMIT = 2**31 - 1
 #: converged (rodopt's own stationarity check catches what gets through)
 MAX_TOL = 1e-4
 
+#: IPOPT options of a solve warm-started from a neighbouring equilibrium of a scene with
+#: inequality rows (contact): start the barrier parameter near its final value and keep
+#: the start's slacks where they are (with the default mu_init = 0.1 and bound_push =
+#: bound_frac = 0.01, which IPOPT also uses for the slacks, an active contact row's slack
+#: starts 1e-2 off its bound and a warm step takes ~7 iterations, against 2; measured in
+#: benchmarks/contact_warmstart.py)
+CONTACT_WARM_START = {"mu_init": 1e-8, "bound_push": 1e-10, "bound_frac": 1e-10,
+                      "warm_start_init_point": "yes", "warm_start_bound_push": 1e-10,
+                      "warm_start_bound_frac": 1e-10, "warm_start_slack_bound_push": 1e-10,
+                      "warm_start_slack_bound_frac": 1e-10, "warm_start_mult_bound_push": 1e-10}
+
 T = TypeVar("T")
 
 
@@ -65,17 +76,19 @@ def bounds_dm(lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray
     return tuple(ca.DM(b) for b in (lbx, ubx, lbg, ubg))
 
 
-def run_solver(nlp, x0: np.ndarray, p: np.ndarray) -> tuple:
+def run_solver(nlp, x0: np.ndarray, p: np.ndarray, lam_g0: Optional[np.ndarray] = None) -> tuple:
     """One IPOPT call of ``nlp`` (anything with ``solver``, ``bounds``, ``n_var`` and
     ``n_con``) from ``x0`` under parameters ``p``: ``(x, lam_g, ipopt_stats, status)``.
 
-    An IPOPT/CasADi error becomes status ``error`` with NaN ``x`` (reported, never a
-    crash of the session).  The positional call skips CasADi's keyword dictionaries
+    ``lam_g0``: the constraint multipliers to start from (IPOPT reads them only with
+    ``warm_start_init_point = "yes"``).  An IPOPT/CasADi error becomes status ``error``
+    with NaN ``x`` (reported, never a crash of the session).  The positional call skips CasADi's keyword dictionaries
     (~0.1 ms per solve).
     """
     lbx, ubx, lbg, ubg = nlp.bounds
+    lam0 = ca.DM() if lam_g0 is None else ca.DM(lam_g0)
     try:
-        out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), ca.DM()])
+        out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), lam0])
     except RuntimeError as exc:
         ipstats = nlp.solver.stats()
         status = make_status("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))

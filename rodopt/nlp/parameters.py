@@ -56,11 +56,9 @@ def point_size(st: Structure) -> int:
 
 def point_block(scene, B: float) -> np.ndarray:
     """The interior points' numbers, nondimensional: forces · L²/B, positions / L."""
-    if isinstance(scene, Ring):
-        return np.zeros(0)
     L = scene.rod.length
     parts = [np.asarray(q.force) * (L * L / B) for q in scene.point_loads]
-    for k in scene.supports:
+    for k in getattr(scene, "supports", ()):  # a Ring has none
         parts += [np.asarray(k.position) / L, np.zeros(3) if k.slide is None else np.asarray(k.slide)]
     return np.concatenate(parts) if parts else np.zeros(0)
 
@@ -89,9 +87,39 @@ def obstacle_block(scene) -> np.ndarray:
     return np.concatenate(out)
 
 
-def shared_size(st: Structure) -> int:
-    """The blocks that Richardson levels share: fixed, interior points, obstacles."""
+#: numbers of a free end loaded through its frame: the semi-tangential moment (3), the
+#: arm in the end frame (3), the tangent and director of the chart's reference frame (3 + 3)
+END_LOAD_SIZE = 12
+
+
+def end_load_size(st: Structure) -> int:
+    return END_LOAD_SIZE if st.end_load else 0
+
+
+def end_load_offset(st: Structure) -> int:
+    """Where the end-load block starts (after the fixed, points and obstacles blocks)."""
     return FIXED_SIZE + point_size(st) + obstacle_size(st)
+
+
+def end_load_block(scene, st: Structure, B: float) -> np.ndarray:
+    """The end-load numbers, nondimensional: moment · L/B, arm / L, and the chart's
+    reference frame: the start clamp's frame for a semi-tangential moment (ψ is measured
+    from it), unused (zero) for an arm alone (its chart is the last edge's frame)."""
+    if not st.end_load:
+        return np.zeros(0)
+    end, L = scene.end, scene.rod.length
+    M = np.asarray(end.moment, dtype=float) * (L / B) if end.moment_kind is not None else np.zeros(3)
+    arm = np.zeros(3) if end.arm is None else np.asarray(end.arm) / L
+    ref = np.zeros(6)
+    if st.end_load == "semi-tangential":
+        ref = np.concatenate([scene.start.tangent, scene.start.director])
+    return np.concatenate([M, arm, ref])
+
+
+def shared_size(st: Structure) -> int:
+    """The blocks that Richardson levels share: fixed, interior points, obstacles, end
+    load."""
+    return FIXED_SIZE + point_size(st) + obstacle_size(st) + end_load_size(st)
 
 
 def natural_size(st: Structure) -> int:
@@ -149,7 +177,7 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
         else:
             p[f"tan_{tag}"], p[f"nor_{tag}"] = z3, z3
             p[f"angle_{tag}"] = np.zeros(1)
-    p["moment_e"] = np.array([scene.end.moment * ms if isinstance(scene.end, Free) else 0.0])
+    p["moment_e"] = np.array([scene.end.planar_moment * ms if isinstance(scene.end, Free) else 0.0])
     for tag, s in (("s", scene.start), ("e", scene.end)):
         p[f"torque_{tag}"] = np.array([s.torque * ms if isinstance(s, Clamp) and s.torque is not None else 0.0])
     q = sum((np.asarray(load.force_per_length) for load in scene.uniform_loads), z3)
@@ -159,20 +187,20 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
     return p
 
 
-def ring_parameters(ring, N: int) -> dict[str, np.ndarray]:
-    """Nondimensional parameters of a ``Ring`` at resolution N: the gauge (first node and
-    first edge frame of the regular polygon) and the closure (x_N = x_0)."""
+def ring_parameters(ring, st: Structure) -> dict[str, np.ndarray]:
+    """Nondimensional parameters of a ``Ring`` of structure ``st``: the gauge at node 0
+    (its position ``pos_s``, its tangent ``tan_s``, the plane normal ``gauge`` = the
+    material director ``nor_s`` there), the total twist 2π·turns (``angle_e``, by which
+    edge 1's director is turned where edge N closes onto it) and the loads."""
     L = ring.rod.length
-    X, D = ring.polygon(N)
-    t0 = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
+    n = np.asarray(ring.normal)
     z3 = np.zeros(3)
-    p = {name: np.zeros(n) for name, n in PARAM_SIZES.items()}
-    a = 2.0 * math.pi * ring.turns
-    # closure target: edge 1's director rotated by the total twist 2π·turns
-    closure = math.cos(a) * D[0] + math.sin(a) * np.cross(t0, D[0])
+    p = {name: np.zeros(k) for name, k in PARAM_SIZES.items()}
     p.update(twist_ratio=np.array([ring.rod.twisting / ring.rod.B2]), bend_ratio=np.array([ring.rod.B3 / ring.rod.B2]),
-             pos_s=X[0] / L, pos_e=X[0] / L, tan_s=t0, nor_s=D[0], nor_e=closure, gauge=D[0],
-             slide_s=z3, slide_e=z3)
+             pos_s=np.asarray(ring.position) / L, tan_s=np.asarray(ring.tangent), nor_s=n, gauge=n,
+             angle_e=np.array([2.0 * math.pi * ring.turns]), slide_s=z3, slide_e=z3)
+    q = sum((np.asarray(load.force_per_length) for load in ring.uniform_loads), z3)
+    p["load"] = np.asarray(q) * (L**3 / ring.rod.B2)
     return p
 
 
@@ -208,7 +236,7 @@ def check_scene_numbers(scene, st: Structure, p: np.ndarray) -> None:
     if st.end_moment and st.variant == "sin":
         # a sin² node resists a moment of at most B/h (the ghost half cell 2B/h); with other
         # loads acting the bound is not sharp, so only the certain case is refused
-        m = abs(scene.end.moment) * scene.rod.length / bending_scale(scene, st.model)
+        m = abs(scene.end.planar_moment) * scene.rod.length / bending_scale(scene, st.model)
         pure = (not scene.loads and not scene.supports and not np.any(scene.end.force)
                 and not np.any(scene.start.force))
         limit = 1.0 if pure else 2.0
@@ -241,9 +269,10 @@ def scene_parameters(scene, st: Structure) -> np.ndarray:
     """The flat, nondimensional parameter vector of ``scene`` at ``st``, checked."""
     check_units(scene.rod)
     B = bending_scale(scene, st.model)
-    fixed = flatten_parameters(ring_parameters(scene, st.N) if isinstance(scene, Ring)
+    fixed = flatten_parameters(ring_parameters(scene, st) if isinstance(scene, Ring)
                                else scaled_parameters(scene, B))
-    p = np.concatenate([fixed, point_block(scene, B), obstacle_block(scene), natural_block(scene, st)])
+    p = np.concatenate([fixed, point_block(scene, B), obstacle_block(scene), end_load_block(scene, st, B),
+                        natural_block(scene, st)])
     check_scene_numbers(scene, st, p)
     return p
 

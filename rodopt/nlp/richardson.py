@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -46,7 +46,7 @@ from .assemble import (
     reactions_of,
 )
 from .cache import get_stacked
-from .guess import default_states, initial_state, resampled, state_from_curve
+from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
 from .ipopt import guarded_build, run_solver
 from .parameters import bending_scale
 from .status import make as make_status
@@ -132,83 +132,157 @@ def _starts(scene, sts: list, stack, initial, shape0=None) -> np.ndarray:
     return np.concatenate([lv.pack(es) for es, lv in zip(states, stack.levels)])
 
 
+def check_levels(stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, status, posts: list) -> tuple:
+    """rodopt's own check of every level of a stacked point (``evaluate``): ``(status,
+    posts, violation)`` — the first level's refusal if any level is refused."""
+    checked = [evaluate(lv, x[xs], p, lam[gs], status, post)
+               for lv, xs, gs, post in zip(stack.levels, stack.x_slices, stack.g_slices, posts)]
+    bad = next((c[0] for c in checked if not c[0].success), None)
+    return (bad or checked[0][0]), [c[1] for c in checked], max(c[2] for c in checked)
+
+
+def level_shapes(scene, sts: list, stack, p: np.ndarray, x: np.ndarray, posts: list) -> list:
+    """The ``LevelShape`` of every level of a stacked point."""
+    return [level_shape(scene, st, lv, p, x[xs], post.x0)
+            for st, lv, xs, post in zip(sts, stack.levels, stack.x_slices, posts)]
+
+
+def start_of(stack, sts: list, initial, scene) -> Optional[np.ndarray]:
+    """The exact stacked start from a Richardson ``Result`` of the same levels (its
+    levels' NLP points, the clamps' turns moved to ``scene``) or from a tuple of one
+    ``Solution`` per level (a predicted point), else None."""
+    levels = initial if isinstance(initial, tuple) else getattr(initial, "levels", ())
+    if len(levels) != len(sts) or any(sol.structure != st for sol, st in zip(levels, sts)):
+        return None
+    x0s = [None] * len(sts)
+    if sts[0].model == "framed" and levels[0].scene is not None:  # retwist unpacks: the first nodes
+        posts = stack.post_values(np.concatenate([sol.x for sol in levels]), levels[0].p, np.zeros(stack.n_con))
+        x0s = [q.x0 for q in posts]
+    xs = [warm_start(lv, st, sol, scene, x0) for lv, st, sol, x0 in zip(stack.levels, sts, levels, x0s)]
+    return None if any(x is None for x in xs) else np.concatenate(xs)
+
+
+def levels_start(stack, sts: list, initial, scene) -> tuple:
+    """The stacked start ``(x0, warm)``: a Richardson Result's exact levels (``start_of``),
+    else every level from ``initial`` as a curve."""
+    x0 = start_of(stack, sts, initial, scene)
+    return (x0, True) if x0 is not None else (_starts(scene, sts, stack, initial), False)
+
+
 def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: bool = False) -> Result:
     """Solve the levels ``sts`` (N, 2N[, 4N]) of a (non-ring) scene in one IPOPT call from
-    ``initial`` (see ``rodopt.nlp.guess.initial_state``) under the checked parameters
-    ``p`` and return the extrapolated ``Result``; the error estimates (size of the last
-    Romberg correction) are in ``res.stats.extra["richardson"]``."""
+    ``initial`` (see ``rodopt.nlp.guess.initial_state``; a Richardson Result of the same
+    levels starts from its exact NLP points) under the checked parameters ``p`` and
+    return the extrapolated ``Result``; the error estimates (size of the last Romberg
+    correction) are in ``res.stats.extra["richardson"]``."""
     t0 = time.perf_counter()
     stack, reused = guarded_build(lambda: get_stacked(sts, ipopt, jit))
     build = 0.0 if reused else time.perf_counter() - t0
-    levels = [st.N for st in sts]
-    L, B = scene.rod.length, bending_scale(scene, sts[0].model)
 
     def attempt(x0):
         t1 = time.perf_counter()
         x, lam, ipstats, status = run_solver(stack, x0, p)
         spent = time.perf_counter() - t1
         posts = stack.post_values(x, p, lam) if np.all(np.isfinite(x)) else [None] * len(sts)
-        checked = [evaluate(lv, x[xs], p, lam[gs], status, post)
-                   for lv, xs, gs, post in zip(stack.levels, stack.x_slices, stack.g_slices, posts)]
-        bad = next((c[0] for c in checked if not c[0].success), None)
-        return (x, lam, ipstats, spent, (bad or checked[0][0]), [c[1] for c in checked],
-                max(c[2] for c in checked))
+        return (x, lam, ipstats, spent, *check_levels(stack, x, p, lam, status, posts))
 
-    x, lam, ipstats, spent, status, posts, viol = attempt(_starts(scene, sts, stack, initial))
-    base, xs0, gs0 = stack.levels[0], stack.x_slices[0], stack.g_slices[0]
-    timing = Timing(build, spent, reused, False)
+    x0, warm = levels_start(stack, sts, initial, scene)
+    x, lam, ipstats, spent, status, posts, viol = attempt(x0)
+    timing = Timing(build, spent, reused, warm)
     if not status.success:
-        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0], status, ipstats, timing,
-                        post=posts[0], message=f"richardson levels N = {levels}")
-    shapes = [level_shape(scene, st, lv, p, x[xs], post.x0)
-              for st, lv, xs, post in zip(sts, stack.levels, stack.x_slices, posts)]
-    mismatch = branch_mismatch(shapes, posts, L)
+        return level_failure(scene, sts, stack, p, x, lam, status, ipstats, timing, posts)
+    shapes = level_shapes(scene, sts, stack, p, x, posts)
+    mismatch = branch_mismatch(shapes, posts, scene.rod.length)
     retried = False
     if mismatch is not None:  # follow the N level's branch through the finer levels
         retried = True
         x2, lam2, ip2, spent2, status2, posts2, viol2 = attempt(_starts(scene, sts, stack, None, shapes[0]))
-        timing = Timing(build, spent + spent2, reused, False)
+        timing = Timing(build, spent + spent2, reused, warm)
         if status2.success:
             x, lam, ipstats, posts, viol = x2, lam2, ip2, posts2, viol2
-            shapes = [level_shape(scene, st, lv, p, x[xs], post.x0)
-                      for st, lv, xs, post in zip(sts, stack.levels, stack.x_slices, posts)]
-            mismatch = branch_mismatch(shapes, posts, L)
+            shapes = level_shapes(scene, sts, stack, p, x, posts)
+            mismatch = branch_mismatch(shapes, posts, scene.rod.length)
         if mismatch is not None:
-            return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
-                            make_status("mixed_branches", mismatch, status.ipopt), ipstats, timing,
-                            post=posts[0], message=f"richardson levels N = {levels}")
+            return level_failure(scene, sts, stack, p, x, lam, make_status("mixed_branches", mismatch, status.ipopt),
+                                 ipstats, timing, posts)
+    return extrapolated(scene, sts, stack, p, x, lam, status, posts, shapes, viol, ipstats, timing, retried)
 
+
+def level_failure(scene, sts: list, stack, p: np.ndarray, x: np.ndarray, lam: np.ndarray, status,
+                  ipstats: dict, timing: Timing, posts: Optional[list] = None) -> Result:
+    """The (unsuccessful) Result of a stacked point: the N level's, with ``status``
+    (``posts``: the levels' ``PostValues`` if evaluated)."""
+    levels = [st.N for st in sts]
+    return assemble(scene, sts[0], stack.levels[0], p, x[stack.x_slices[0]], lam[stack.g_slices[0]], status,
+                    ipstats, timing, post=None if posts is None else posts[0],
+                    message=f"richardson levels N = {levels}")
+
+
+def extrapolated(scene, sts: list, stack, p: np.ndarray, x: np.ndarray, lam: np.ndarray, status, posts: list,
+                 shapes: list, viol: float, ipstats: dict, timing: Timing, retried: bool = False) -> Result:
+    """The Richardson ``Result`` of checked levels on one branch (``shapes``, ``posts``):
+    extrapolated nodes, energies and reactions, recomputed frames, and the error
+    estimates; not a success if the extrapolation leaves the asymptotic range."""
+    L = scene.rod.length
+    Xr, dX = combine([s.X[:: 2**k] / L for k, s in enumerate(shapes)])
+    E = [combine([getattr(q, k) for q in posts]) for k in ("bending", "twist", "work")]
+    Dr, dD = combine([q.dLdp for q in posts])
+    s0 = shapes[0]
+    return richardson_result(scene, sts, stack, p, x, lam, status, Levels(Xr, dX, *E, Dr, dD),
+                             s0.theta, None if sts[0].model == "planar" else s0.frames[:, :, 1], s0.state.spin,
+                             viol, ipstats, timing, retried)
+
+
+class Levels(NamedTuple):
+    """The Richardson combination of one point's levels (nondimensional: L = B = 1) and
+    the signed last corrections (``combine``)."""
+
+    X: np.ndarray         #: extrapolated nodes at the N mesh, (N+1, 3)
+    dX: np.ndarray        #: their last correction, (N+1, 3)
+    bending: tuple        #: (extrapolated, correction)
+    twist: tuple
+    work: tuple
+    dLdp: np.ndarray      #: extrapolated ∂L/∂p (the reactions' source), (n_p,)
+    ddLdp: np.ndarray     #: its last correction
+
+
+def richardson_result(scene, sts: list, stack, p: np.ndarray, x: np.ndarray, lam: np.ndarray, status,
+                      c: Levels, theta0: Optional[np.ndarray], d2: Optional[np.ndarray],
+                      spin: Optional[np.ndarray], viol: float, ipstats: dict, timing: Timing,
+                      retried: bool = False) -> Result:
+    """The ``Result`` of the combined levels ``c`` (``theta0``: the N level's planar
+    angles, ``d2`` its directors (N, 3) or None, ``spin`` its torque clamps' rotations);
+    ``not_asymptotic`` if an elastic energy extrapolates below zero, ``invalid_number``
+    if anything extrapolated is not finite."""
+    levels = [st.N for st in sts]
+    L, B = scene.rod.length, bending_scale(scene, sts[0].model)
     scale = B / L
-    Xr, dX = combine([s.X[:: 2**k] for k, s in enumerate(shapes)])
-    Er, dE = combine([(q.bending + q.twist - q.work) * scale for q in posts])
-    Ebr, _ = combine([q.bending * scale for q in posts])
-    Etr, _ = combine([q.twist * scale for q in posts])
+    (Ebr, _), (Etr, _), (Wr, dW) = c.bending, c.twist, c.work
+    Er, dE = (Ebr + Etr - Wr) * scale, (c.bending[1] + c.twist[1] - dW) * scale
+    Ebr, Etr = Ebr * scale, Etr * scale
     if min(Ebr, Etr) < -1e-9 * scale * max(1.0, abs(Er) / scale):
         # elastic energies are ≥ 0: an extrapolation below zero is outside the asymptotic range
-        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
-                        make_status("not_asymptotic", f"extrapolated bending {Ebr:.3g}, twist {Etr:.3g}",
-                                    status.ipopt), ipstats, timing, post=posts[0],
-                        message=f"richardson levels N = {levels}")
-    Dr, dD = combine([q.dLdp for q in posts])
-    reactions = reactions_of(scene, p, Dr, B, L, shapes[0].state.spin)
-    corr = reactions_of(scene, p, dD, B, L, shapes[0].state.spin)
-    rerr = {name: float(max(np.max(np.abs(c.force)), np.max(np.abs(c.moment)))) for name, c in corr.items()}
+        return level_failure(scene, sts, stack, p, x, lam,
+                             make_status("not_asymptotic", f"extrapolated bending {Ebr:.3g}, twist {Etr:.3g}",
+                                         status.ipopt), ipstats, timing)
+    Xr = c.X * L
+    reactions = reactions_of(scene, p, c.dLdp, B, L, spin)
+    corr = reactions_of(scene, p, c.ddLdp, B, L, spin)
+    rerr = {name: float(max(np.max(np.abs(r.force)), np.max(np.abs(r.moment)))) for name, r in corr.items()}
     t = np.diff(Xr, axis=0)
     t /= np.linalg.norm(t, axis=1)[:, None]
-    frames = (planar_frames(t, scene) if sts[0].model == "planar"
-              else orthonormal_frames(t, shapes[0].frames[:, :, 1]))
+    frames = planar_frames(t, scene) if sts[0].model == "planar" else orthonormal_frames(t, d2)
     finite = (np.all(np.isfinite(Xr)) and np.all(np.isfinite(frames)) and np.isfinite(Er)
-              and all(np.all(np.isfinite(c.force)) and np.all(np.isfinite(c.moment)) for c in reactions.values()))
+              and all(np.all(np.isfinite(r.force)) and np.all(np.isfinite(r.moment)) for r in reactions.values()))
     if not finite:  # e.g. a zero mode (a slide no load pushes along) let the levels drift apart
-        return assemble(scene, sts[0], base, p, x[xs0], lam[gs0],
-                        make_status("invalid_number", "the extrapolated nodes, frames or reactions are not finite",
-                                    status.ipopt), ipstats, timing, post=posts[0],
-                        message=f"richardson levels N = {levels}")
+        return level_failure(scene, sts, stack, p, x, lam,
+                             make_status("invalid_number", "the extrapolated nodes, frames or reactions are "
+                                         "not finite", status.ipopt), ipstats, timing)
     extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE)),
-                            "position_error_estimate": float(np.max(np.linalg.norm(dX, axis=-1))),
+                            "position_error_estimate": float(np.max(np.linalg.norm(c.dX, axis=-1))) * L,
                             "reaction_error_estimate": rerr, "branch_retry": retried}}
     stats = make_stats(sts[0], stack, status, ipstats, timing, viol, extra)
-    theta = shapes[0].theta
+    theta = theta0
     if theta is not None:  # the base level's continuous angles, moved to the new tangents
         d = np.arctan2(t[:, 1], t[:, 0]) - theta
         theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
@@ -218,4 +292,5 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
                   message=status.message + f" (Richardson over N = {levels})",
                   positions=Xr, frames=frames, energy=float(Er), bending_energy=float(Ebr),
                   twist_energy=float(Etr), reactions=reactions, stats=stats, scene=scene,
-                  N=sts[0].N, tangent_angles=theta, solution=sols[0], analyse=_level_stability(sols))
+                  N=sts[0].N, tangent_angles=theta, solution=sols[0], levels=tuple(sols),
+                  analyse=_level_stability(sols))

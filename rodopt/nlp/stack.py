@@ -49,6 +49,8 @@ class StackedNLP:
     ----------
     levels : list of RodNLP
         One graph per resolution (no solver of their own).
+    x, p, f, g, lam_g : casadi.MX
+        The stacked symbols and expressions (a ``rodopt.nlp.batch.BatchNLP`` maps them).
     post : casadi.Function
         ``(x, p, lam_g)`` → the flat ``RodNLP.post`` outputs of every level, in order:
         one call for all levels (split by ``post_values``).
@@ -64,10 +66,11 @@ class StackedNLP:
         stack_layout(self, self.levels)
         # the stacked variables are the concatenation of the levels' own symbols (valid
         # Function inputs): one graph, no call nodes, nothing copied
-        x = ca.vertcat(*[lv.x for lv in self.levels])
-        lam = ca.vertcat(*[lv.lam_g for lv in self.levels])
-        f = sum(lv.f for lv in self.levels)
-        g = ca.vertcat(*[lv.g for lv in self.levels])
+        self.p = p
+        self.x = x = ca.vertcat(*[lv.x for lv in self.levels])
+        self.lam_g = lam = ca.vertcat(*[lv.lam_g for lv in self.levels])
+        self.f = f = sum(lv.f for lv in self.levels)
+        self.g = g = ca.vertcat(*[lv.g for lv in self.levels])
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": g},
                                 solver_options(ipopt))
         self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Literal, Optional, get_args
 
 import numpy as np
@@ -144,6 +145,8 @@ def classify(scene: Scene) -> str:
             planar = False
     if any(c.torque is not None for c in clamps):
         planar = False  # the frame's rotation is a variable: twist carried (framed)
+    if any(isinstance(s, Free) and s.end_frame for s in (scene.start, scene.end)):
+        planar = False  # a semi-tangential moment or an arm needs the end's material frame
     if planar and not simple:
         axis = planar_axis(scene)
         planar = axis is not None and _in_plane_component_zero(rod, axis[0])
@@ -153,12 +156,13 @@ def classify(scene: Scene) -> str:
     if planar:
         return "planar"
     for s in (scene.start, scene.end):
-        if isinstance(s, Free) and s.moment != 0.0:
+        if isinstance(s, Free) and s.planar_moment != 0.0:
             raise ValueError("Free.moment is supported only in planar scenes (all data in the "
                              "xy-plane, no imposed twist): a dead moment in 3D is not conservative")
     straight_shape = not callable(rod.natural_curvature) and not any(rod.natural_curvature)
     torque = any(c.torque is not None for c in clamps)
-    if len(clamps) == 2 or torque or not (rod.isotropic and straight_shape):
+    end_frame = any(isinstance(s, Free) and s.end_frame for s in (scene.start, scene.end))
+    if len(clamps) == 2 or torque or end_frame or not (rod.isotropic and straight_shape):
         return "framed"
     return "spatial"
 
@@ -184,6 +188,12 @@ class Structure:
     natural: bool = False  # natural curvature (and twist, framed) as per-node parameters
     start_torque: bool = False  # the start clamp's frame turns about its tangent under a dead torque
     end_torque: bool = False
+    #: a free end loaded through its material frame, held by a ghost frame at the end
+    #: node (``rodopt.nlp.end_loads``): "" none, "arm" (a force through a rigid arm: the
+    #: ghost frame's chart is the last edge's frame), "semi-tangential" (a moment of
+    #: potential −M·ψ, and maybe an arm: the chart is the start clamp's frame, so that the
+    #: chart's coordinate is ψ itself)
+    end_load: str = ""
     spans: tuple = ()  # (fraction of L, edges) per span between interior points; () = uniform
     point_loads: tuple = ()  # node index of each PointLoad
     point_supports: tuple = ()  # (node index, slides) of each PointSupport
@@ -193,10 +203,9 @@ class Structure:
 
     def refined(self, factor: int) -> "Structure":
         """The same structure with every span's edges multiplied by ``factor`` (the
-        Richardson levels: the coarse nodes are nodes of the fine mesh)."""
-        return replace(self, N=self.N * factor, spans=tuple((f, n * factor) for f, n in self.spans),
-                       point_loads=tuple(j * factor for j in self.point_loads),
-                       point_supports=tuple((j * factor, s) for j, s in self.point_supports))
+        Richardson levels: the coarse nodes are nodes of the fine mesh); memoised, as a
+        sweep asks for the same levels at every point."""
+        return _refined(self, factor)
 
     def edge_fractions(self) -> np.ndarray:
         """Edge lengths in units of L, (N,): equal within each span."""
@@ -219,8 +228,9 @@ class Structure:
 
     @property
     def fixed_edges(self) -> tuple[bool, bool]:
-        """Whether edge 1 / edge N is fixed by an edge clamp."""
-        return ((self.start == "clamp" and self.start_form == "edge") or self.start == "ring",
+        """Whether edge 1 / edge N is fixed by an edge clamp (a ring's gauge holds no edge:
+        it acts at node 0, ``rodopt.nlp.build.support_constraints``)."""
+        return (self.start == "clamp" and self.start_form == "edge",
                 self.end == "clamp" and self.end_form == "edge")
 
     @property
@@ -232,10 +242,17 @@ class Structure:
     def minimum_edges(self) -> int:
         """The smallest N these supports allow."""
         if self.start == "ring":
-            return 3
+            return max(3, len(self.spans))
         a, b = self.fixed_edges
         both_fixed = self.start != "free" and self.end != "free"
         return max(2, 1 + int(a) + int(b) + int(both_fixed), len(self.spans))
+
+
+@lru_cache(maxsize=64)
+def _refined(st: "Structure", factor: int) -> "Structure":
+    return replace(st, N=st.N * factor, spans=tuple((f, n * factor) for f, n in st.spans),
+                   point_loads=tuple(j * factor for j in st.point_loads),
+                   point_supports=tuple((j * factor, s) for j, s in st.point_supports))
 
 
 def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "sin",
@@ -252,17 +269,22 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
     if isinstance(scene, Ring):
         if length_mode != "equal":
             raise ValueError("length_mode must be 'equal' for a Ring")
+        if N < 3:
+            raise ValueError(f"N must be >= 3 for a Ring, got {N}")
         st = Structure(model="framed", N=int(N), length_mode="equal", variant=variant,
                        start="ring", end="ring", start_form=None, end_form=None,
-                       start_slide=False, end_slide=False, distributed=False,
+                       start_slide=False, end_slide=False,
+                       distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.uniform_loads),
                        end_moment=False, mesh_bound=0.0, penalty=(),
-                       natural=not scene.rod.straight, anisotropic=not scene.rod.isotropic)
+                       natural=not scene.rod.straight, anisotropic=not scene.rod.isotropic,
+                       **interior_points(scene, int(N), length_mode))
         if N < st.minimum_edges():
             raise ValueError(f"N must be >= {st.minimum_edges()} for a Ring, got {N}")
         return st
     if clamp is not None:
         choice("clamp", clamp, CLAMP_FORMS)
-    if isinstance(scene.start, Free) and scene.start.moment != 0.0:
+    check_end_loads(scene)
+    if isinstance(scene.start, Free) and scene.start.planar_moment != 0.0:
         raise ValueError("Scene.start.moment: an end moment is supported at the end only (Scene.end = "
                          "Free(moment=...)); reverse the rod so that the free end comes last")
     auto = classify(scene)
@@ -295,7 +317,8 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
         start_slide=not isinstance(a, Free) and a.slide is not None,
         end_slide=not isinstance(b, Free) and b.slide is not None,
         distributed=any(np.any(np.asarray(q.force_per_length) != 0) for q in scene.uniform_loads),
-        end_moment=isinstance(b, Free) and b.moment != 0.0,
+        end_moment=isinstance(b, Free) and b.planar_moment != 0.0,
+        end_load=end_load_kind(b),
         mesh_bound=mesh_bound if length_mode == "total" else 0.0, penalty=pen,
         natural=_natural_in(scene, model), anisotropic=model == "framed" and not scene.rod.isotropic,
         start_torque=isinstance(a, Clamp) and a.torque is not None,
@@ -311,6 +334,26 @@ def structure_of(scene, N: int, *, length_mode: str = "equal", variant: str = "s
                          f"({structure.start}/{structure.end}, clamp forms "
                          f"{structure.start_form}/{structure.end_form}), got {N}")
     return structure
+
+
+def end_load_kind(s) -> str:
+    """The ``Structure.end_load`` of the end support ``s``."""
+    if not isinstance(s, Free) or not s.end_frame:
+        return ""
+    return "semi-tangential" if s.moment_kind is not None else "arm"
+
+
+def check_end_loads(scene) -> None:
+    """A semi-tangential moment or an arm is carried at the end of the rod only, and a
+    semi-tangential moment needs a Clamp (without torque) at the start: its rotation
+    vector is measured from the start clamp's frame."""
+    a, b = scene.start, scene.end
+    if isinstance(a, Free) and a.end_frame:
+        raise ValueError("Scene.start: a semi-tangential moment or an arm is supported at the end only "
+                         "(Scene.end = Free(...)); reverse the rod so that the free end comes last")
+    if isinstance(b, Free) and b.moment_kind is not None and not (isinstance(a, Clamp) and a.torque is None):
+        raise ValueError("Scene.end.moment_kind='semi-tangential' needs Scene.start = Clamp(...) without "
+                         "torque: the end rotation ψ is measured from the start clamp's frame")
 
 
 def span_counts(fractions: list, N: int) -> list:
@@ -330,22 +373,23 @@ def span_counts(fractions: list, N: int) -> list:
     return [int(c) for c in counts]
 
 
-def interior_points(scene: Scene, N: int, length_mode: str) -> dict:
-    """The Structure fields of a scene's point loads and supports: the spans, and the
-    node of each point."""
-    points = [q.at for q in scene.point_loads] + [k.at for k in scene.supports]
+def interior_points(scene, N: int, length_mode: str) -> dict:
+    """The Structure fields of a scene's (or a ring's) point loads and supports: the
+    spans, and the node of each point (a ring's point at arc length 0 is node 0)."""
+    points = [q.at for q in scene.point_loads] + [k.at for k in getattr(scene, "supports", ())]
     if not points:
         return {}
     if length_mode != "equal":
         raise ValueError("PointLoad and PointSupport need length_mode='equal' (nodes at fixed arc lengths)")
     L = scene.rod.length
-    breaks = sorted(set(points))
+    breaks = sorted(set(points) - {0.0})
     fr = np.diff([0.0] + [b / L for b in breaks] + [1.0])
     counts = span_counts(list(fr), N)
-    node_of = dict(zip(breaks, np.cumsum(counts)[:-1].tolist()))
+    node_of = {0.0: 0, **dict(zip(breaks, np.cumsum(counts)[:-1].tolist()))}
     return {"spans": tuple((float(f), c) for f, c in zip(fr, counts)),
             "point_loads": tuple(int(node_of[q.at]) for q in scene.point_loads),
-            "point_supports": tuple((int(node_of[k.at]), k.slide is not None) for k in scene.supports)}
+            "point_supports": tuple((int(node_of[k.at]), k.slide is not None)
+                                    for k in getattr(scene, "supports", ()))}
 
 
 def _natural_in(scene: Scene, model: str) -> bool:

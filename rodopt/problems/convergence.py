@@ -1,12 +1,12 @@
 """Errors against the continuum reference over a sequence of N, with fitted orders."""
 from __future__ import annotations
 
-import sys
-import time
 from dataclasses import dataclass, field
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
+
+from rodopt.analysis.continuation import progress_bar
 
 DEFAULT_NS = (25, 50, 100, 200, 400)
 QUANTITIES = ("energy", "shape", "tip", "reaction")
@@ -96,7 +96,7 @@ class ConvergenceTable:
         return "\n".join([f"{self.problem}", fmt(head)] + [fmt(r) for r in rows])
 
 
-def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: bool = False,
+def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: bool | Callable = False,
                       **solve_options) -> ConvergenceTable:
     """Solve ``problem`` (a ``rodopt.problems.Problem``) at each N and compare.
 
@@ -105,11 +105,16 @@ def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: boo
     guess is given (by the caller or the problem file), each N after the first starts
     from the last converged N's result, so the table follows one branch: a default start
     can land on different equilibria at N and 2N, and their errors would not measure the
-    order."""
+    order.
+
+    ``progress``: True draws a tqdm bar on stderr (a step per N, shown once the table has
+    taken a second); a callable gets ``(Ns done, len(Ns))`` after each N.  Default:
+    nothing printed.
+    """
     Ns = check_Ns(DEFAULT_NS if Ns is None else Ns)
     errs = {q: [] for q in QUANTITIES}
     its, secs, stats = [], [], []
-    t0 = time.perf_counter()
+    bar = progress_bar(progress, len(Ns), problem.name, unit="N", delay=1.0)
     follow = "initial" not in solve_options and problem.solve_options.get("initial", "default") == "default"
     prev = None
     for i, N in enumerate(Ns):
@@ -129,10 +134,12 @@ def convergence_table(problem, Ns: Optional[Sequence[int]] = None, progress: boo
         else:
             for q in QUANTITIES:
                 errs[q].append(float("nan"))
-        if progress and time.perf_counter() - t0 > 1.0:
-            sys.stderr.write(f"\r{problem.name}: N = {N} done ({i + 1}/{len(Ns)})")
-            sys.stderr.flush()
-    if progress and time.perf_counter() - t0 > 1.0:
-        sys.stderr.write("\n")
+        if bar is not None:
+            bar.set_postfix_str(f"N={N} {res.status}", refresh=False)
+            bar.update(1)
+        elif callable(progress):
+            progress(i + 1, len(Ns))
+    if bar is not None:
+        bar.close()
     orders = {q: fitted_order(Ns, errs[q]) for q in QUANTITIES}
     return ConvergenceTable(problem.name, Ns, errs, its, secs, stats, orders)

@@ -15,6 +15,7 @@ File format (every key; see ``problems/README.md`` for units and an example)::
     type = "clamp"                      # fields of rodopt.Clamp / Pin / Free
     [[loads]]                           # force_per_length = [qx, qy, qz]
     [ring]                              # instead of start/end: turns, position, tangent, normal
+                                        # (with balanced [[loads]]: net force zero)
     [reference]                         # function = a name in rodopt.references
     function = "cantilever_tip_load"
     [reference.args]                    # its keyword arguments
@@ -34,6 +35,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MAX_EDGES, MODELS, classify, support_kind
@@ -74,7 +76,7 @@ OBSTACLE_KEYS = {"plane": {"type", "point", "normal"},
                  "sphere": {"type", "center", "radius", "inside"}}
 SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "slide", "force", "form", "torque"},
                 "pin": {"type", "position", "slide", "force"},
-                "free": {"type", "force", "moment"}}
+                "free": {"type", "force", "moment", "moment_kind", "arm"}}
 RING_KEYS = {"turns", "position", "tangent", "normal"}
 SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter", "seek", "prefer"}
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
@@ -205,6 +207,12 @@ def _support(ev: _Eval, key: str, t) -> Any:
             if not isinstance(v, str):
                 raise ValueError(f"{ev.where(key + '.form')}: expected 'node' or 'edge', got {v!r}")
             kw[k] = v
+        elif k == "moment_kind":
+            if not isinstance(v, str):
+                raise ValueError(f"{ev.where(key + '.moment_kind')}: expected 'semi-tangential', got {v!r}")
+            kw[k] = v
+        elif k == "moment" and isinstance(v, list):  # a semi-tangential moment (mx, my, mz)
+            kw[k] = ev.vector(f"{key}.{k}", v)
         elif k in ("turns", "moment", "torque"):
             kw[k] = ev.scalar(f"{key}.{k}", v)
         else:
@@ -317,8 +325,9 @@ def _reference_signature(function: str) -> Optional[dict]:
 
 def _accepts_number(hint) -> bool:
     """Whether an annotation admits a plain number (``float``, ``int``, or a union with
-    one of them, e.g. ``float | None`` or ``float | Callable``)."""
-    if hint in (float, int):
+    one of them, e.g. ``float | None`` or ``float | Callable``) or a vector of numbers
+    (``numpy.typing.ArrayLike``: a list in the file, e.g. end_moment_helix's couple)."""
+    if hint in (float, int) or hint == ArrayLike:
         return True
     return any(a in (float, int) for a in typing.get_args(hint))
 
@@ -367,7 +376,9 @@ def _read_reference(ev: _Eval, rod: Rod, data) -> tuple:
     if missing:
         raise ValueError(f"{ev.where('reference.args')}: {fn} needs {', '.join(map(repr, missing))} "
                          f"(its arguments: {', '.join(numeric)})")
-    args = {k: ev.scalar(f"reference.args.{k}", v) for k, v in args_t.items()}
+    # a list is a vector argument (e.g. end_moment_helix's couple M), kept as a tuple
+    args = {k: ev.vector(f"reference.args.{k}", v) if isinstance(v, list) else ev.scalar(f"reference.args.{k}", v)
+            for k, v in args_t.items()}
     # the reference's rod must be the scene's: cheap to check before anything is computed
     for k, attr, what in (("L", "length", "rod length"), ("B", "bending", "bending stiffness"),
                           ("C", "twisting", "twist stiffness")):
@@ -385,6 +396,11 @@ def _read_reference(ev: _Eval, rod: Rod, data) -> tuple:
 def _vec(v, scale: float) -> str:
     """A 3-vector for a message, entries below 1e-12·scale shown as 0."""
     return "(" + ", ".join(f"{(x if abs(x) > 1e-12 * scale else 0.0):.6g}" for x in np.asarray(v)) + ")"
+
+
+def _arg_text(v) -> str:
+    """A reference argument for a message: a number or a vector."""
+    return f"({', '.join(f'{x:g}' for x in v)})" if isinstance(v, tuple) else f"{v:g}"
 
 
 def _describe_ends(kinds) -> str:
@@ -433,7 +449,7 @@ class Problem:
         if self._reference_spec is None:
             return None
         fn, args = self._reference_spec
-        call = f"{fn}({', '.join(f'{k}={v:g}' for k, v in args)})"
+        call = f"{fn}({', '.join(f'{k}={_arg_text(v)}' for k, v in args)})"
         try:
             ref = _reference(fn, args)
         except (TypeError, ValueError, ArithmeticError, RuntimeError) as exc:
@@ -459,7 +475,14 @@ class Problem:
         if not math.isclose(ref.L, L, rel_tol=STIFFNESS_RTOL):
             raise ValueError(f"{where} is for a rod of length {ref.L:g}, the scene's rod has length {L:g}")
         kinds = self._scene_kinds()
-        if isinstance(ref, PlanarSolution):
+        if isinstance(ref, PlanarSolution) and kinds == ("ring", "ring"):
+            # a loaded ring's planar reference holds it at s = 0 (a clamp at both ends of the
+            # closed curve, as rodopt's gauge does): closed, and at rest there
+            u = np.asarray(ref.shape([0.0, L]))
+            ref_kinds = ("ring", "ring") if tuple(ref.supports) == ("clamp", "clamp") and \
+                np.linalg.norm(u[1] - u[0]) <= GEOMETRY_TOL * L else tuple(ref.supports)
+            ok = ref_kinds == kinds
+        elif isinstance(ref, PlanarSolution):
             # a roller is a pin on a guide (rodopt: Pin(slide=...))
             ref_kinds = tuple("pin" if k == "roller" else k for k in ref.supports)
             ok = ref_kinds == kinds
@@ -508,6 +531,17 @@ class Problem:
     def solve(self, N: Optional[int] = None, **options):
         """Solve at ``N`` edges (default from the file) with ``rodopt.solve`` options."""
         from rodopt.solve import solve
+        try:
+            scene, N, kw = self.solve_call(N, **options)
+            return solve(scene, N, **kw)
+        except ValueError as exc:  # an option or N the solver refuses: name the file
+            msg = str(exc)
+            raise ValueError(msg if msg.startswith(self.path.name) else f"{self.path.name}: {msg}") from None
+
+    def solve_call(self, N: Optional[int] = None, **options) -> tuple:
+        """``(scene, N, options)``: what ``solve(N, **options)`` passes to ``rodopt.solve``
+        — the file's [solve] options and start, with ``options`` over them (a sweep
+        batches points whose calls agree but for the scene)."""
         opts = dict(self.solve_options)
         opts.update(options)
         N = int(opts.pop("N", 100) if N is None else N)
@@ -525,11 +559,7 @@ class Problem:
             else:
                 raise ValueError(f"{self.path.name}: solve.initial: expected 'default' or "
                                  f"'reference', got {init!r}")
-        try:
-            return solve(self.scene, N, initial=init, **opts)
-        except ValueError as exc:  # an option or N the solver refuses: name the file
-            msg = str(exc)
-            raise ValueError(msg if msg.startswith(self.path.name) else f"{self.path.name}: {msg}") from None
+        return self.scene, N, {"initial": init, **opts}
 
     def compare(self, result) -> Comparison:
         """Errors of ``result`` against this problem's reference."""
@@ -642,11 +672,14 @@ def load_problem(name: str, **overrides) -> Problem:
     if "ring" in data:
         if "start" in data or "end" in data:
             raise ValueError(f"{path.name}: ring: a ring has no start/end supports")
-        if "loads" in data:
-            raise ValueError(f"{path.name}: loads: a ring carries no loads")
+        for key in ("supports", "obstacles"):
+            if key in data:
+                raise ValueError(f"{path.name}: {key}: a ring takes no [[{key}]] (its rigid motion is held "
+                                 "by a gauge at s = 0; see rodopt.Ring)")
         rt = ev.table("ring", data["ring"], RING_KEYS)
         kw = {k: (ev.scalar(f"ring.{k}", v) if k == "turns" else ev.vector(f"ring.{k}", v))
               for k, v in rt.items()}
+        kw["loads"] = tuple(_load(ev, f"loads[{i}]", t) for i, t in enumerate(_array(path, data, "loads")))
         try:
             scene = Ring(rod, **kw)
         except ValueError as exc:
@@ -670,7 +703,7 @@ def load_problem(name: str, **overrides) -> Problem:
             classify(scene)  # refuses e.g. an end moment out of the plane
         except ValueError as exc:
             keys = [k for k, s in (("start", start), ("end", end))
-                    if isinstance(s, Free) and s.moment != 0.0]
+                    if isinstance(s, Free) and (s.planar_moment != 0.0 or s.moment_kind is not None)]
             raise ValueError(f"{path.name}: {keys[0] + '.moment: ' if keys else ''}{exc}") from None
     ref_spec = _read_reference(ev, rod, data["reference"]) if "reference" in data else None
     solve_t = ev.table("solve", data.get("solve", {}), SOLVE_KEYS)

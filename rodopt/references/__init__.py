@@ -11,7 +11,8 @@ Planar (xy-plane, tangent angle from +x, start clamp at the origin along +x):
 :func:`euler_pinned`, :func:`euler_clamped`, :func:`euler_critical_load`,
 :func:`planar_elastica`, :func:`clamped_s_curve`, :func:`clamped_loop`; generic
 :func:`solve_planar_bvp` / :func:`shoot_planar` with :class:`ClampedEnd`, :class:`PinnedEnd`,
-:class:`FreeEnd`. Spatial: :func:`greenhill`, :func:`helix`, :func:`michell_ring`.
+:class:`FreeEnd`. Spatial: :func:`greenhill`, :func:`helix`, :func:`michell_ring`. Contact:
+:func:`cantilever_on_floor`, :func:`lifted_heavy_rod`, :func:`tube_helix`.
 """
 
 from ._elliptic import complete_e, complete_k, ellip_d, ellip_e, ellip_f, jacobi_amplitude
@@ -28,6 +29,7 @@ from .cantilever import (
     heavy_cantilever,
 )
 from .columns import BuckledColumn, buckled_column
+from .contact import CantileverOnFloor, LiftedHeavyRod, TubeHelix, cantilever_on_floor, lifted_heavy_rod, tube_helix
 from .elastica import clamped_loop, clamped_s_curve, planar_elastica
 from .euler import EulerStrut, euler_clamped, euler_critical_load, euler_pinned
 from .helical3d import (
@@ -58,6 +60,7 @@ __all__ = [
     "BEND45_PUBLISHED",
     "Bend45",
     "BuckledColumn",
+    "CantileverOnFloor",
     "ClampedEnd",
     "EndMomentCantilever",
     "EndMomentHelix",
@@ -67,6 +70,7 @@ __all__ = [
     "HeavyCantilever",
     "HelicalSpring",
     "HelixRod",
+    "LiftedHeavyRod",
     "NaturalHelix",
     "PinchedRing",
     "PinnedEnd",
@@ -84,6 +88,7 @@ __all__ = [
     "SpatialSolution",
     "ThreePointBending",
     "TipLoadCantilever",
+    "TubeHelix",
     "TwistedRing",
     "TwistedRod",
     "TwistedUnderTorque",
@@ -91,6 +96,7 @@ __all__ = [
     "bend45_linear_deflection",
     "buckled_column",
     "cantilever_end_moment",
+    "cantilever_on_floor",
     "cantilever_tip_load",
     "clamped_loop",
     "clamped_s_curve",
@@ -110,6 +116,7 @@ __all__ = [
     "helical_spring",
     "helix",
     "jacobi_amplitude",
+    "lifted_heavy_rod",
     "love_spring_deflection",
     "michell_ring",
     "natural_helix",
@@ -124,5 +131,6 @@ __all__ = [
     "solve_planar_bvp",
     "three_point_bending",
     "torque_tension_condition",
+    "tube_helix",
     "twisted_under_torque",
 ]

@@ -28,7 +28,7 @@ from ._elliptic import complete_k, ellip_f
 from ._extended import ExtendedPlanarSolution
 from ._inflectional import InflectionalElastica
 from ._noninflectional import NonInflectionalElastica
-from ._results import Array, PlanarSolution, check_finite, check_nonnegative, check_positive, frozen, make_reactions
+from ._results import Array, PlanarSolution, check_finite, check_positive, frozen, make_reactions
 from .bvp import ClampedEnd, SlidingEnd, shoot_planar, solve_planar_bvp
 
 __all__ = ["PINCHED_CONTACT_LOAD", "PINCHED_STABILITY_LIMIT", "RING_MAX_LOAD", "RING_STABILITY_LIMIT",
@@ -398,7 +398,9 @@ def ring_on_point(
     Parameters
     ----------
     q : float
-        Weight per length [N/m] >= 0.
+        Weight per length [N/m]. ``q < 0`` pulls the ring up from its lowest point: turned
+        by pi about the clamp (``u -> -u``) it is the ring hanging from its top under its
+        weight ``|q|`` (accepted down to ``q R^3 / B = -1.8``).
     L, B : float
         Length (circumference) [m], bending stiffness [N m^2].
     kappa_hat : float, optional
@@ -413,11 +415,14 @@ def ring_on_point(
         ``s = L``), together ``(0, q L)`` and no net moment; ``load_work = -q int y ds``.
         Source: Audoly & Pomeau 2010 ch. 3; Timoshenko, Strength of Materials I.
     """
-    q = check_nonnegative("q", q)
+    q = check_finite("q", q)
     L, B, R, kh = _check_ring(L, B, kappa_hat)
     if q * R**3 / B > RING_MAX_LOAD:
         raise ValueError(f"q R^3 / B must be <= {RING_MAX_LOAD} (the top nears the clamp; contact is not "
                          f"modelled), got {q * R**3 / B!r}")
+    if q * R**3 / B < -RING_MAX_LOAD:
+        raise ValueError(f"q R^3 / B must be >= {-RING_MAX_LOAD} (a ring pulled up from its lowest point, "
+                         f"checked that far), got {q * R**3 / B!r}")
     if method not in ("solve_bvp", "shooting"):
         raise ValueError(f"method must be 'solve_bvp' or 'shooting', got {method!r}")
     qv = (0.0, -q)

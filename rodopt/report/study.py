@@ -37,7 +37,6 @@ import os
 import platform
 import resource
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -45,6 +44,7 @@ from typing import Callable, Iterator, Optional
 
 import numpy as np
 
+from rodopt.analysis.continuation import progress_bar
 from rodopt.atomic import atomic_write_text
 from rodopt.nlp.cache import clear_cache
 from rodopt.references import peers
@@ -618,7 +618,7 @@ def _compiled_cache_at(path: Path) -> Iterator[None]:
         clear_cache()
 
 
-def measure(quick: bool = False, repeat: int = 7, progress: bool = True,
+def measure(quick: bool = False, repeat: int = 7, progress: bool = False,
             cache_dir: Optional[Path] = None) -> dict:
     """Run every timing of the study (the slow part of ``run``; writes nothing).
 
@@ -629,7 +629,8 @@ def measure(quick: bool = False, repeat: int = 7, progress: bool = True,
     repeat : int
         Repetitions per timing of the cantilever variants (medians).
     progress : bool
-        Report the steps on stderr.
+        A tqdm bar of the steps on stderr (as ``rodopt.sweep`` draws; the command line's
+        default).  Default: nothing printed.
     cache_dir : Path, optional
         The compiled-NLP cache of the ``jit=True`` rows.  Default: a fresh temporary
         directory, so that their compiles are timed.
@@ -645,19 +646,20 @@ def measure(quick: bool = False, repeat: int = 7, progress: bool = True,
               lambda: helix_study(quick=quick)),
              ("problems", "named problems", lambda: problems_study(quick=quick))]
     data = {"machine": machine_info()}
-    t0 = time.perf_counter()
+    bar = progress_bar(progress, len(steps), "study", unit="step")
     with contextlib.ExitStack() as stack:
         if cache_dir is None:  # an empty compiled-NLP cache: compiles are timed
             cache_dir = Path(stack.enter_context(tempfile.TemporaryDirectory()))
         stack.enter_context(_compiled_cache_at(cache_dir))
-        for i, (key, name, fn) in enumerate(steps):
-            if progress:
-                sys.stderr.write(f"\r[{i + 1}/{len(steps)}] {name} ... ({time.perf_counter() - t0:.0f} s)")
-                sys.stderr.flush()
+        if bar is not None:
+            stack.callback(bar.close)
+        for key, name, fn in steps:
+            if bar is not None:
+                bar.set_postfix_str(name)
             data[key] = fn()
+            if bar is not None:
+                bar.update(1)
         data["targets"] = target_table(data["cantilever"])
-    if progress:
-        sys.stderr.write(f"\rdone in {time.perf_counter() - t0:.0f} s{' ' * 40}\n")
     return data
 
 
@@ -682,7 +684,7 @@ def read_pyelastica(out: Path) -> Optional[list]:
         raise ValueError(f"cannot read {str(path)!r}: {getattr(exc, 'strerror', None) or exc}") from None
 
 
-def write_results(out: Path, data: dict, quick: bool = False, progress: bool = True) -> None:
+def write_results(out: Path, data: dict, quick: bool = False, progress: bool = False) -> None:
     """Write ``speed-vs-error.md|json|png`` of ``data`` into ``out`` and, unless ``quick``,
     the reports of ``rodopt.report.reports`` (which solve again).
 
@@ -706,15 +708,23 @@ def write_results(out: Path, data: dict, quick: bool = False, progress: bool = T
         plot_speed_vs_error(rows, png)
     if not quick:
         from .reports import convergence_report, shape_figures, stability_report
-        for name, fn in (("shape figures", shape_figures), ("convergence report", convergence_report),
-                         ("stability report", stability_report)):
-            if progress:
-                sys.stderr.write(f"{name} ...\n")
-            with _writing(out):
-                fn(out)
+        reports = (("shape figures", shape_figures), ("convergence report", convergence_report),
+                   ("stability report", stability_report))
+        bar = progress_bar(progress, len(reports), "reports", unit="report")
+        try:
+            for name, fn in reports:
+                if bar is not None:
+                    bar.set_postfix_str(name)
+                with _writing(out):
+                    fn(out)
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
 
 
-def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = True,
+def run(out: Path, quick: bool = False, repeat: int = 7, progress: bool = False,
         cache_dir: Optional[Path] = None) -> dict:
     """Run the whole study and write the report, JSON and plot into ``out``.
 

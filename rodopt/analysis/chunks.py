@@ -1,0 +1,289 @@
+"""One chunk of a sweep, solved in a worker: its points in order along their grid lines,
+each warm-started from its neighbours (a secant predictor, else the nearest converged
+point), ``batch`` points at a time in one IPOPT call (``rodopt.solve_many``), a failure
+retried from the nearest converged neighbour and then the default start, and one table
+row per point — never an exception for a point.  ``rodopt.analysis.sweep`` plans the
+chunks, runs them on an executor and keeps the rows.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import socket
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from rodopt.batch import solve_many
+from rodopt.result import Solution
+from rodopt.scene import Ring, Scene
+from rodopt.solve import solve
+
+from .continuation import feasible_step
+
+#: how a point was started: the secant predictor, a converged neighbour's exact variables,
+#: the default (or the user's ``initial``)
+STARTS = ("secant", "neighbour", "default")
+#: converged results a chunk keeps for warm starts (memory: N = 1e5 is MBs per result)
+KEEP_RESULTS = 8
+#: BLAS threads per worker while a chunk runs (see ``blas_limit``)
+BLAS_THREADS = 1
+#: reaction components in the table, per support
+COMPONENTS = ("fx", "fy", "fz", "mx", "my", "mz")
+
+
+@dataclass
+class ChunkTask:
+    """What a worker needs to solve one chunk (pickled to it)."""
+
+    key: str
+    points: list         # [(index, line, params)]
+    make_scene: Callable
+    N: int
+    options: dict
+    stability: bool
+    warm: bool
+    predictor: str
+    initial: Any
+    names: tuple
+    scales: dict
+    batch: int = 1
+
+
+def is_problem(obj) -> bool:
+    """A ``make_scene`` may return a Scene/Ring, or an object with a ``scene`` and a
+    ``solve(N, **options)`` (a ``rodopt.Problem``: its own [solve] options and start)."""
+    return not isinstance(obj, (Scene, Ring)) and hasattr(obj, "scene") and callable(getattr(obj, "solve", None))
+
+
+def make_target(make_scene, params):
+    obj = make_scene(**params)
+    if isinstance(obj, (Scene, Ring)) or is_problem(obj):
+        return obj
+    raise ValueError(f"make_scene returned {type(obj).__name__}, expected a rodopt.Scene, Ring or Problem")
+
+
+def solve_target(target, N: int, options: dict, guess):
+    kw = dict(options)
+    if guess is not None:
+        kw["initial"] = guess
+    if is_problem(target):
+        return target.solve(N, **kw)
+    return solve(target, N, **kw)
+
+
+def _secant(prev, last, params: dict, names: tuple, scales: dict):
+    """The secant predictor at ``params`` from two converged points ``(params, Result)``:
+    a ``Solution`` (a tuple of one per level for Richardson results), None if their NLPs
+    differ or the points do not lie on one line through ``params``."""
+    (p0, r0), (p1, r1) = prev, last
+    a, b = (r0.levels or (r0.solution,)), (r1.levels or (r1.solution,))
+    if (len(a) != len(b) or any(u is None or v is None or u.structure != v.structure for u, v in zip(a, b))):
+        return None
+    num = den = 0.0
+    for k in names:
+        if k not in scales:
+            if not (p0[k] == p1[k] == params[k]):
+                return None
+            continue
+        d0, d1 = p1[k] - p0[k], params[k] - p1[k]
+        num, den = num + d1 * d0, den + d0 * d0
+    if den == 0.0:
+        return None
+    w = num / den
+    for u, v in zip(a, b):  # keep the predicted nodes out of the obstacles (see feasible_step)
+        if v.structure.contact or v.structure.self_contact:
+            w = feasible_step(v, v.x - u.x, v.p - u.p, w)
+    out = tuple(Solution(v.structure, v.x + (v.x - u.x) * w, v.p + (v.p - u.p) * w, v.lam_g) for u, v in zip(a, b))
+    return out if r1.levels else out[0]
+
+
+def _nan_row() -> dict:
+    return {"energy": math.nan, "tip_x": math.nan, "tip_y": math.nan, "tip_z": math.nan,
+            "stability": "unknown", "smallest_eigenvalue": math.nan, "iterations": -1,
+            "ipopt_seconds": math.nan, "build_seconds": math.nan, "model": ""}
+
+
+def _result_fields(res, stability: bool) -> dict:
+    row = {"status": res.status, "success": bool(res.success), "iterations": int(res.stats.iterations),
+           "ipopt_seconds": float(res.stats.solve_seconds), "build_seconds": float(res.stats.build_seconds),
+           "model": res.stats.model, "message": "" if res.success else res.message}
+    if not res.success:  # no equilibrium: no numbers that could be mistaken for one
+        return {**_nan_row(), **row}
+    tip = np.asarray(res.tip, dtype=float)
+    row.update(energy=float(res.energy), tip_x=float(tip[0]), tip_y=float(tip[1]), tip_z=float(tip[2]))
+    for name, r in res.reactions.items():
+        for c, v in zip(COMPONENTS, (*np.asarray(r.force, float), *np.asarray(r.moment, float))):
+            row[f"{name}_{c}"] = float(v)
+    row["stability"], row["smallest_eigenvalue"] = "not computed", math.nan
+    if stability:
+        try:
+            st = res.stability
+            row["stability"], row["smallest_eigenvalue"] = str(st.verdict), float(st.smallest)
+        except Exception as exc:  # noqa: BLE001 - a failed analysis is reported, not fatal
+            row["stability"], row["message"] = "unknown", f"stability analysis failed: {exc}"
+    return row
+
+
+def blas_limit():
+    """One BLAS thread while a chunk runs (``threadpoolctl``, in the ``sweep`` extra):
+    the workers already use every core, and OpenBLAS's own threads then fight them —
+    IPOPT's (CasADi's bundled OpenBLAS, under MUMPS) and numpy's on the stability
+    analysis's small dense matrices (eigh of 40×40 measured 10× slower with 2 threads on
+    2 cores).  Dask's nanny already starts its workers with ``OPENBLAS_NUM_THREADS=1``."""
+    try:
+        import threadpoolctl
+    except ImportError:  # pragma: no cover - the extra brings it
+        return contextlib.nullcontext()
+    _register_casadi_openblas(threadpoolctl)
+    return threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
+
+
+_CASADI_BLAS = []
+
+
+def _register_casadi_openblas(threadpoolctl) -> None:
+    """Let threadpoolctl find the OpenBLAS CasADi ships (``libcasadi-tp-openblas``)."""
+    if _CASADI_BLAS:
+        return
+
+    class CasadiOpenBLAS(threadpoolctl.OpenBLASController):
+        filename_prefixes = ("libcasadi-tp-openblas",)
+
+    threadpoolctl.register(CasadiOpenBLAS)
+    _CASADI_BLAS.append(CasadiOpenBLAS)
+
+
+def run_chunk(task: ChunkTask) -> list:
+    """Solve the points of ``task`` in order (in a worker); one row dict per point, never
+    an exception for a point (a failure is a row with its status)."""
+    with blas_limit():
+        return _run_points(task)
+
+
+def _run_points(task: ChunkTask) -> list:
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    converged: deque = deque(maxlen=KEEP_RESULTS)  # (position in chunk, index, line, params, Result)
+    rows, pts, i = [], task.points, 0
+    while i < len(pts):
+        j = i + 1  # a batch: consecutive points of one line, once two have converged (a secant)
+        while (task.batch > 1 and (len(converged) >= 2 or not task.warm) and j < len(pts) and j - i < task.batch
+               and pts[j][1] == pts[i][1]):
+            j += 1
+        done = _batch_rows(task, i, pts[i:j], converged, worker) if j - i > 1 else {}
+        for pos in range(i, j):
+            rows.append(done[pos] if pos in done else _point_row(task, pos, *pts[pos], converged, worker))
+        i = j
+    return rows
+
+
+def _batch_rows(task: ChunkTask, first: int, group: list, converged: deque, worker: str) -> dict:
+    """The rows of the converged points of ``group`` (consecutive points of one line,
+    starting at position ``first`` of the chunk), solved K at a time by ``solve_many``
+    from the nearest converged neighbour (or the default start); the others are left to
+    the one-point path, which retries them from the neighbours and the default."""
+    t0 = time.perf_counter()
+    calls = []
+    try:
+        for index, line, params in group:
+            target = make_target(task.make_scene, params)
+            calls.append(target.solve_call(task.N, **task.options) if is_problem(target)
+                         else (target, task.N, {"initial": None, **task.options}))
+    except Exception:  # noqa: BLE001 - the one-point path reports the refused scene
+        return {}
+    kw = {k: v for k, v in calls[0][2].items() if k != "initial"}
+    if any(c[1] != calls[0][1] or {k: v for k, v in c[2].items() if k != "initial"} != kw for c in calls):
+        return {}  # the points' solves differ in more than the scene: one at a time
+    start, kind, source = [task.initial if task.initial is not None else c[2]["initial"] for c in calls], "default", -1
+    if task.warm and converged:
+        near = min(reversed(converged), key=lambda c: _dist(c[3], group[0][2], task.names, task.scales))
+        start, kind, source = near[4], "neighbour", near[1]
+        last = converged[-1]
+        if (task.predictor == "secant" and len(converged) >= 2 and last[0] == first - 1
+                and converged[-2][0] == first - 2 and last[2] == group[0][1] == converged[-2][2]):
+            guesses = [_secant(converged[-2][3:], last[3:], params, task.names, task.scales)
+                       for _, _, params in group]
+            if all(g is not None for g in guesses):
+                start, kind, source = guesses, "secant", last[1]
+    try:
+        results = solve_many([c[0] for c in calls], calls[0][1], initial=start, batch=len(group), **kw)
+    except Exception:  # noqa: BLE001 - e.g. an option the batch refuses: one at a time
+        return {}
+    share = (time.perf_counter() - t0) / len(group)
+    rows = {}
+    for pos, (index, line, params), res in zip(range(first, first + len(group)), group, results):
+        if not res.success:
+            continue
+        info = res.stats.extra.get("batch") or {}
+        t1 = time.perf_counter()
+        row = {"point": index, "line": line, "chunk": task.key, **params, "N": task.N, "worker": worker,
+               **_result_fields(res, task.stability), "attempts": 1, "start": kind, "warm_from": source,
+               "batch": 1 if info.get("alone") else int(info.get("size", 1))}
+        row["seconds"] = share + time.perf_counter() - t1
+        converged.append((pos, index, line, params, res))
+        rows[pos] = row
+    return rows
+
+
+def _point_row(task: ChunkTask, pos: int, index: int, line: int, params: dict, converged: deque,
+               worker: str) -> dict:
+    """The row of one point solved alone: from the secant predictor or the nearest
+    converged neighbour, retried from the neighbour and then the default start."""
+    t0 = time.perf_counter()
+    base = {"point": index, "line": line, "chunk": task.key, **params, "N": task.N, "worker": worker, "batch": 1}
+    try:
+        target = make_target(task.make_scene, params)
+    except Exception as exc:  # noqa: BLE001
+        return {**base, **_nan_row(), "status": "error", "success": False, "attempts": 0,
+                "start": "none", "warm_from": -1, "seconds": time.perf_counter() - t0,
+                "message": f"make_scene: {type(exc).__name__}: {exc}"}
+    starts = []
+    if task.warm and converged:
+        last = converged[-1]
+        if (task.predictor == "secant" and len(converged) >= 2
+                and last[0] == pos - 1 and converged[-2][0] == pos - 2 and last[2] == line == converged[-2][2]):
+            guess = _secant(converged[-2][3:], last[3:], params, task.names, task.scales)
+            if guess is not None:
+                starts.append(("secant", guess, last[1]))
+        near = min(reversed(converged), key=lambda c: _dist(c[3], params, task.names, task.scales))
+        starts.append(("neighbour", near[4], near[1]))
+    starts.append(("default", task.initial, -1))
+    kept, errors = None, []  # the last solve that returned: (result, start, source)
+    for attempt, (kind, guess, source) in enumerate(starts, 1):
+        try:
+            res = solve_target(target, task.N, task.options, guess)
+        except Exception as exc:  # noqa: BLE001 - e.g. a scene the solver refuses at this point
+            errors.append(f"{kind} start: {type(exc).__name__}: {exc}")
+            continue
+        kept = (res, kind, source)
+        if res.success:
+            break
+    if kept is None:
+        return {**base, **_nan_row(), "status": "error", "success": False, "attempts": attempt,
+                "start": kind, "warm_from": source, "seconds": time.perf_counter() - t0,
+                "message": "; ".join(errors)}
+    res, kind, source = kept
+    row = {**base, **_result_fields(res, task.stability), "attempts": attempt, "start": kind,
+           "warm_from": source}
+    if errors and not res.success:
+        row["message"] = "; ".join([row["message"], *errors])
+    if res.success:
+        converged.append((pos, index, line, params, res))
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _dist(pa: dict, pb: dict, names: tuple, scales: dict) -> float:
+    return sum(((pa[k] - pb[k]) / scales[k]) ** 2 if k in scales else float(pa[k] != pb[k]) for k in names)
+
+
+def error_rows(task: ChunkTask, message: str) -> list:
+    return [{"point": i, "line": line, "chunk": task.key, **params, **_nan_row(), "status": "error",
+             "success": False, "attempts": 0, "start": "none", "warm_from": -1, "batch": 0, "seconds": math.nan,
+             "N": task.N, "worker": "", "message": message} for i, line, params in task.points]
+
+

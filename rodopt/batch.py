@@ -1,0 +1,253 @@
+"""Many scenes of one family solved K at a time in one IPOPT call (``solve_many``).
+
+A sweep solves hundreds of scenes that differ only in numbers.  Each solve pays IPOPT's
+fixed cost per call and rodopt's own set-up and checks; solving K points of the same
+structure in one call (``rodopt.nlp.batch.BatchNLP``: block-diagonal derivatives) pays
+them once per K.  Every point is still checked on its own (constraints, stationarity in
+rodopt's scaling, Richardson's one-branch test), and a point that fails inside a batch
+— or a batch IPOPT does not solve — is solved alone, so one hard point never poisons its
+neighbours; ``res.stats.extra["batch"]`` says which happened.
+
+The result of a batched point is the same ``Result`` a lone ``solve`` returns (the same
+NLP, tolerance and checks), except for the timings: ``stats.solve_seconds`` and
+``stats.wall_seconds`` are the point's share (1/K) of the batch's IPOPT call and of the
+whole call, ``stats.iterations`` the batch's iterations, and ``extra["batch"]`` holds
+the batch's size and its whole IPOPT time.
+"""
+from __future__ import annotations
+
+import inspect
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+
+from rodopt.nlp.assemble import (
+    FEASIBILITY_TOL,
+    STATIONARITY_RTOL,
+    Timing,
+    assemble,
+    stationarity_many,
+    violation_many,
+)
+from rodopt.nlp.batch import angles_many, level_arrays, positions_many, tangents_many
+from rodopt.nlp.cache import get_batch
+from rodopt.nlp.guess import start_point
+from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
+from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
+from rodopt.nlp.richardson import (
+    BRANCH_FACTOR,
+    ENERGY_FACTOR,
+    Levels,
+    branch_mismatch,
+    check_levels,
+    combine,
+    extrapolated,
+    level_failure,
+    level_shapes,
+    levels_start,
+    richardson_result,
+)
+from rodopt.nlp.status import make as make_status
+from rodopt.nlp.structure import structure_of
+
+from .result import Result
+from .scene import Ring, Scene
+from .solve import is_far, solve
+from .validate import integer
+
+#: the keyword options of ``solve`` (``solve_many`` takes the same)
+SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.items()
+                 if v.kind is inspect.Parameter.KEYWORD_ONLY}
+#: default number of points per IPOPT call (the sweep benchmark's knee: 0.36 ms per point
+#: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
+BATCH = 16
+
+
+def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, **options) -> list:
+    """Solve ``scenes`` (each as ``solve(scene, N, **options)`` would), K = ``batch`` of
+    the same structure per IPOPT call.
+
+    Parameters
+    ----------
+    scenes : sequence of Scene or Ring
+        Consecutive scenes of one structure (same supports, loads, obstacles and N; only
+        numbers differ) are batched; the others are solved alone.
+    N : int
+        Number of edges.
+    initial : None, one start for all, or a list of one start per scene
+        As for ``solve`` (a Result of the same structure starts from its exact NLP point;
+        with ``richardson``, a tuple of one predicted ``Solution`` per level).
+    batch : int
+        Points per IPOPT call (1: every scene alone, as ``solve``).
+    **options
+        ``solve``'s keyword options.  Batching needs the default ``graph="mx"``,
+        ``jit=False`` and no ``seek``; scenes with self-contact or held far from the origin
+        are solved alone.
+
+    Returns
+    -------
+    list of Result
+        One per scene, in order.
+    """
+    scenes = list(scenes)
+    unknown = sorted(set(options) - set(SOLVE_OPTIONS) - {"initial"})
+    if unknown:
+        raise ValueError(f"solve_many: unknown option(s) {', '.join(unknown)}; expected options of rodopt.solve")
+    batch = integer("batch", batch, minimum=1)
+    if isinstance(initial, list):
+        if len(initial) != len(scenes):
+            raise ValueError(f"initial: expected one start per scene ({len(scenes)}), got {len(initial)}")
+        starts = list(initial)
+    else:
+        starts = [initial] * len(scenes)
+    opts = {**SOLVE_OPTIONS, **options}
+    alone = batch == 1 or opts["seek"] is not None or opts["graph"] != "mx" or opts["jit"]
+    plans = [None if alone else _plan(scene, N, opts) for scene in scenes]
+    out: list = [None] * len(scenes)
+    i = 0
+    while i < len(scenes):
+        j = i + 1
+        while j < len(scenes) and j - i < batch and plans[i] is not None and plans[j] is not None \
+                and plans[j][0] == plans[i][0]:
+            j += 1
+        if j - i == 1:
+            out[i] = solve(scenes[i], N, initial=starts[i], **options)
+        else:
+            out[i:j] = _solve_batch(scenes[i:j], N, [p[1] for p in plans[i:j]], plans[i][0], starts[i:j],
+                                    opts, options)
+        i = j
+    return out
+
+
+def _plan(scene, N: int, opts: dict) -> Optional[tuple]:
+    """``(structures, parameters)`` of a batchable scene, None for one solved alone."""
+    if not isinstance(scene, (Scene, Ring)) or is_far(scene) or (isinstance(scene, Scene) and scene.self_contact):
+        return None
+    richardson = opts["richardson"]
+    if richardson is not None and (isinstance(scene, Ring) or opts["length_mode"] != "equal"
+                                   or richardson not in (2, 3) or isinstance(richardson, bool)):
+        return None  # solve() says why
+    st = structure_of(scene, N, length_mode=opts["length_mode"], variant=opts["variant"], clamp=opts["clamp"],
+                      model=opts["model"], mesh_bound=opts["mesh_bound"], penalty=opts["penalty"])
+    if richardson is None:
+        return (st,), scene_parameters(scene, st)
+    sts = tuple(st.refined(2**k) for k in range(richardson))
+    for level in sts[1:]:
+        check_edge_clamp_reach(scene, level)
+    return sts, stacked_parameters(scene, list(sts))
+
+
+def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts: dict, options: dict) -> list:
+    """One IPOPT call for the K scenes of one structure; each point checked on its own,
+    the failures solved alone."""
+    t0 = time.perf_counter()
+    K = len(scenes)
+    ipopt = ipopt_options(opts["tol"], opts["max_iter"], opts["verbose"], opts["ipopt"])
+    (bnlp, reused) = guarded_build(lambda: get_batch(list(sts), K, ipopt))
+    base = bnlp.base
+    levels = len(sts) > 1
+    begun = [levels_start(base, list(sts), s, scene) if levels else start_point(base, sts[0], scene, s)
+             for scene, s in zip(scenes, starts)]
+    n, m, _ = bnlp.point_sizes
+    P = np.concatenate(ps)
+    lam0 = _start_multipliers(starts, m) if ipopt.get("warm_start_init_point") == "yes" else None
+    t1 = time.perf_counter()
+    build = 0.0 if reused else t1 - t0
+    x, lam, ipstats, status = run_solver(bnlp, np.concatenate([b[0] for b in begun]), P, lam0)
+    spent = time.perf_counter() - t1
+    timings = [Timing(build / K, spent / K, reused, b[1]) for b in begun]
+    out: list = [None] * K
+    if not (status.success and np.all(np.isfinite(x))):
+        lone = [(k, f"the batch of {K}: {status.name}") for k in range(K)]
+    elif levels and sts[0].model == "planar":
+        out = _planar_levels(scenes, list(sts), bnlp, x, P, lam, status, ipstats, timings)
+        lone = [(k, f"in the batch of {K}: " + ("refused by rodopt's checks" if r is None else r.status))
+                for k, r in enumerate(out) if r is None or not r.success]
+    else:
+        posts = bnlp.post_values(x, P, lam)
+        for k, scene in enumerate(scenes):
+            xk, lk, pk = x[k * n:(k + 1) * n], lam[k * m:(k + 1) * m], ps[k]
+            out[k] = (_levels_result(scene, list(sts), base, pk, xk, lk, status, posts[k], ipstats, timings[k])
+                      if levels else assemble(scene, sts[0], base, pk, xk, lk, status, ipstats, timings[k],
+                                              post=posts[k]))
+        lone = [(k, f"in the batch of {K}: {r.status}") for k, r in enumerate(out) if not r.success]
+    share = (time.perf_counter() - t0) / K
+    for k, res in enumerate(out):
+        if res is not None:
+            res.stats.wall_seconds = share
+            res.stats.extra["batch"] = {"size": K, "ipopt_seconds": spent, "alone": None}
+    for k, why in lone:  # never poisoned by a neighbour: the point alone, from its own start
+        res = solve(scenes[k], N, initial=starts[k], **options)
+        res.stats.extra["batch"] = {"size": K, "ipopt_seconds": spent, "alone": why}
+        out[k] = res
+    return out
+
+
+def _start_multipliers(starts: list, m: int) -> Optional[np.ndarray]:
+    """The batch's start multipliers (K·m,) from its starts (Results or Solutions, one
+    per level with Richardson) when every one has them, else None."""
+    out = []
+    for s in starts:
+        sols = s if isinstance(s, tuple) else (getattr(s, "levels", ()) or (getattr(s, "solution", s),))
+        lams = [getattr(q, "lam_g", None) for q in sols]
+        if any(lam is None for lam in lams):
+            return None
+        out.append(np.concatenate(lams))
+    lam = np.concatenate(out)
+    return lam if lam.size == m * len(starts) else None
+
+
+def _levels_result(scene, sts: list, stack, p, x, lam, status, posts: list, ipstats: dict,
+                   timing: Timing) -> Result:
+    """The Richardson Result of one batched point; an unsuccessful one (a level refused,
+    or levels on two branches) is solved alone by the caller, which retries the branch."""
+    status, posts, viol = check_levels(stack, x, p, lam, status, posts)
+    if not status.success:
+        return level_failure(scene, sts, stack, p, x, lam, status, ipstats, timing, posts)
+    shapes = level_shapes(scene, sts, stack, p, x, posts)
+    mismatch = branch_mismatch(shapes, posts, scene.rod.length)
+    if mismatch is not None:
+        return level_failure(scene, sts, stack, p, x, lam, make_status("mixed_branches", mismatch, status.ipopt),
+                             ipstats, timing, posts)
+    return extrapolated(scene, sts, stack, p, x, lam, status, posts, shapes, viol, ipstats, timing)
+
+
+def _planar_levels(scenes: list, sts: list, bnlp, x, P, lam, status, ipstats: dict, timings: list) -> list:
+    """The Richardson Results of a batch of planar points, checked and combined for all K
+    at once (the same tests as ``check_levels``, ``branch_mismatch`` and
+    ``richardson_result``); None for a point a check refuses (it is solved alone)."""
+    stack, K = bnlp.base, bnlp.K
+    n, m, q = bnlp.point_sizes
+    Pk = P.reshape(K, q)
+    arrays = level_arrays(bnlp, x, P, lam)
+    ok = np.ones(K, dtype=bool)
+    viol = np.zeros(K)
+    t, X = [], []
+    for lv, a in zip(stack.levels, arrays):
+        v = violation_many(lv, a.x, a.g)
+        finite = (np.isfinite(a.x).all(axis=1) & np.isfinite(a.bending + a.twist + a.work)
+                  & np.isfinite(a.g).all(axis=1))
+        r, force, roundoff = stationarity_many(lv, a.x, Pk, a.dLdx, a.dLdp)
+        ok &= finite & (v <= FEASIBILITY_TOL) & (r <= STATIONARITY_RTOL * force + roundoff)
+        viol = np.maximum(viol, v)
+        t.append(tangents_many(lv, a.x, Pk))
+        X.append(positions_many(lv, a, t[-1]))
+    for k in range(len(sts) - 1):  # one branch: as branch_mismatch, for K points at once
+        turn = np.arccos(np.clip(np.sum(t[k][:, :-1] * t[k][:, 1:], axis=2), -1.0, 1.0)).max(axis=1, initial=0.0)
+        psi2 = np.maximum(turn**2, (1.0 / sts[k].N) ** 2)
+        dx = np.linalg.norm(X[k + 1][:, ::2] - X[k], axis=2).max(axis=1)
+        a, b = arrays[k], arrays[k + 1]
+        de = np.abs((b.bending + b.twist - b.work) - (a.bending + a.twist - a.work))
+        scale = np.abs(a.bending) + np.abs(a.twist) + np.abs(a.work)
+        ok &= (dx <= BRANCH_FACTOR * psi2 + 1e-8) & (de <= ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10)
+    Xr, dX = combine([Y[:, :: 2**k] for k, Y in enumerate(X)])
+    E = [combine([getattr(a, name) for a in arrays]) for name in ("bending", "twist", "work")]
+    Dr, dD = combine([a.dLdp for a in arrays])
+    theta0 = angles_many(stack.levels[0], arrays[0].x, Pk)
+    out: list = [None] * K
+    for k in np.flatnonzero(ok):
+        c = Levels(Xr[k], dX[k], *((e[k], d[k]) for e, d in E), Dr[k], dD[k])
+        out[k] = richardson_result(scenes[k], sts, stack, Pk[k], x[k * n:(k + 1) * n], lam[k * m:(k + 1) * m],
+                                   status, c, theta0[k], None, None, float(viol[k]), ipstats, timings[k])
+    return out

@@ -1,0 +1,119 @@
+"""K points in one IPOPT call (``rodopt.solve_many``, ``sweep(batch=K)``): the batched
+points against the elliptic-integral elastica and against the same points solved alone
+(the same NLP to the same tolerance), a hard point that must not poison its neighbours,
+mixed structures, 3D (framed) points, the warm start a Richardson result carries, and
+bad input."""
+import numpy as np
+import pytest
+
+import rodopt
+from rodopt.references import cantilever_tip_load
+
+
+def cantilever(alpha, angle=-90.0):
+    a = np.radians(angle)
+    return rodopt.Scene(rodopt.Rod(1.0, 1.0, 1.0), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+                        end=rodopt.Free(force=(alpha * np.cos(a), alpha * np.sin(a), 0.0)))
+
+
+def pinned(alpha):
+    """A cantilever whose tip slides on the vertical line x = 0.8 (another structure)."""
+    return rodopt.Scene(rodopt.Rod(1.0, 1.0, 1.0), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+                        end=rodopt.Pin((0.8, -0.3, 0.0), slide=(0, 1, 0), force=(0.0, -alpha, 0.0)))
+
+
+ALPHAS = np.linspace(0.5, 4.0, 12)
+
+
+@pytest.mark.parametrize("richardson", [None, 3])
+def test_batched_points_match_the_elastica_and_the_points_alone(richardson):
+    N = 20 if richardson else 80
+    first = rodopt.solve(cantilever(ALPHAS[0]), N, richardson=richardson)
+    scenes = [cantilever(a) for a in ALPHAS]
+    many = rodopt.solve_many(scenes, N, initial=first, batch=6, richardson=richardson)
+    alone = [rodopt.solve(s, N, richardson=richardson, initial=first) for s in scenes]
+    # Richardson over N, 2N, 4N leaves O(h⁴): 3e-7 L measured at N = 20 (1.5e-5 at N = 10,
+    # order 4.0 in test_richardson); one level at N = 80 leaves 0.12 α (h/L)² (order 2.0)
+    tol = 2e-6 if richardson else 3e-5 * ALPHAS.max()
+    for a, m, s in zip(ALPHAS, many, alone):
+        assert m.success and m.stats.extra["batch"] == {"size": 6, "ipopt_seconds": m.stats.extra["batch"]
+                                                        ["ipopt_seconds"], "alone": None}
+        ref = cantilever_tip_load(alpha=a, angle=-np.pi / 2)
+        assert np.max(np.abs(m.tip[:2] - ref.tip[:2])) < tol
+        # the same NLP and IPOPT tolerance 1e-10 as alone: equal to round-off times the
+        # conditioning (κ(H) ~ N² = 6400 at N = 80)
+        np.testing.assert_allclose(m.positions, s.positions, atol=1e-8)
+        assert m.energy == pytest.approx(s.energy, abs=1e-9)
+        np.testing.assert_allclose(m.reactions["start"].force, s.reactions["start"].force, atol=1e-7)
+        np.testing.assert_allclose(m.reactions["start"].moment, s.reactions["start"].moment, atol=1e-7)
+        assert m.stability.verdict == "stable"
+    if richardson:  # a Richardson result carries its levels: the exact warm start of the next
+        assert [s.structure.N for s in many[-1].levels] == [20, 40, 80]
+        nxt = rodopt.solve(cantilever(4.1), N, richardson=3, initial=many[-1])
+        assert nxt.success and nxt.stats.warm_start and nxt.stats.iterations <= 3
+
+
+def test_a_point_that_fails_in_a_batch_is_solved_alone_and_its_neighbours_are_not_poisoned():
+    first = rodopt.solve(cantilever(1.0), 40)
+    alphas = [1.05, 1.1, 1000.0, 1.15]  # α = 1000 from α = 1's shape needs more than 4 iterations
+    many = rodopt.solve_many([cantilever(a) for a in alphas], 40, initial=first, batch=4, max_iter=4)
+    for a, res in zip(alphas, many):
+        info = res.stats.extra["batch"]
+        assert info["size"] == 4 and "the batch of 4" in info["alone"]  # IPOPT stopped the whole call
+        if a == 1000.0:
+            assert not res.success and res.status == "max_iter"
+        else:  # solved alone from the same start: converged, and right
+            ref = cantilever_tip_load(alpha=a, angle=-np.pi / 2)
+            assert res.success and np.max(np.abs(res.tip[:2] - ref.tip[:2])) < 3e-5 * a * (80 / 40) ** 2
+
+
+def test_mixed_structures_are_grouped_and_each_matches_a_lone_solve():
+    scenes = [cantilever(1.0), cantilever(1.2), pinned(1.0), pinned(1.3), pinned(1.6), cantilever(1.4)]
+    many = rodopt.solve_many(scenes, 30, batch=8)
+    sizes = [(r.stats.extra.get("batch") or {}).get("size", 1) for r in many]
+    assert sizes == [2, 2, 3, 3, 3, 1]
+    for s, m in zip(scenes, many):
+        alone = rodopt.solve(s, 30)
+        assert m.success and alone.success
+        np.testing.assert_allclose(m.positions, alone.positions, atol=1e-8)
+        assert set(m.reactions) == set(alone.reactions)
+
+
+def test_framed_points_in_a_batch():
+    """3D points (the framed model: a twisted clamped-clamped rod under end rotations)."""
+    def twisted(turns):
+        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8),
+                            start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    scenes = [twisted(t) for t in (0.2, 0.25, 0.3, 0.35)]
+    first = rodopt.solve(scenes[0], 24)
+    many = rodopt.solve_many(scenes, 24, initial=first, batch=4)
+    for s, m in zip(scenes, many):
+        alone = rodopt.solve(s, 24, initial=first)
+        assert m.stats.model == "framed" and m.success and m.stats.extra["batch"]["alone"] is None
+        np.testing.assert_allclose(m.positions, alone.positions, atol=1e-7)
+        assert m.twist_energy == pytest.approx(alone.twist_energy, rel=1e-7)
+
+
+def test_sweep_batches_give_the_points_alone():
+    grid = {"alpha": np.linspace(0.5, 5.0, 14)}
+    one = rodopt.sweep(cantilever, grid, 20, workers=1, stability=False, batch=1, richardson=2)
+    many = rodopt.sweep(cantilever, grid, 20, workers=1, stability=False, batch=5, richardson=2)
+    assert many["success"].all() and one["success"].all()
+    # two points alone (a secant needs two), then batches of 5 from the secant through the
+    # last two converged points
+    assert list(many["batch"]) == [1, 1] + [5] * 10 + [2, 2]
+    assert list(many["start"]) == ["default", "neighbour"] + ["secant"] * 12
+    for c in ("tip_x", "tip_y", "energy", "start_fy", "start_mz"):
+        np.testing.assert_allclose(many[c], one[c], atol=1e-8)
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="batch must be an integer"):
+        rodopt.solve_many([cantilever(1.0)], 20, batch=0)
+    with pytest.raises(ValueError, match="unknown option"):
+        rodopt.solve_many([cantilever(1.0)], 20, richardsn=2)
+    with pytest.raises(ValueError, match="one start per scene"):
+        rodopt.solve_many([cantilever(1.0), cantilever(2.0)], 20, initial=[None])
+    with pytest.raises(ValueError, match="batch must be an integer"):
+        rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, batch=1.5)
