@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import inspect
 import io
 import json
 import math
@@ -68,14 +67,15 @@ TARGET = 1e-6
 TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
-#: rodopt settings tried: (N, solve options); Richardson over N, 2N (, 4N)
 #: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), and
-#: the sweep's default batching (``batch``: points per IPOPT call) or one point per call
-CANDIDATES = ((16, {"richardson": 2}), (32, {"richardson": 2}), (48, {"richardson": 2}),
-              (48, {"richardson": 2, "batch": 1}),
-              (12, {"richardson": 3}), (12, {"richardson": 3, "batch": 1}),
-              (16, {"richardson": 3}), (16, {"richardson": 3, "batch": 1}),
-              (64, {}), (128, {}))
+#: one point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 16
+CANDIDATES = ((16, {"richardson": 2, "batch": 1}), (32, {"richardson": 2, "batch": 1}),
+              (48, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 16}),
+              (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 16}),
+              (16, {"richardson": 3, "batch": 1}), (16, {"richardson": 3, "batch": 16}),
+              (64, {"batch": 1}), (128, {"batch": 1}),
+              # compiled to C (the on-disk cache; compiled in the untimed pass)
+              (12, {"richardson": 3, "batch": 1, "jit": True}), (16, {"richardson": 3, "batch": 1, "jit": True}))
 
 
 def bend(P: float) -> rodopt.Scene:
@@ -88,8 +88,7 @@ def bend(P: float) -> rodopt.Scene:
 def label(N: int, opts: dict) -> str:
     r = opts.get("richardson")
     text = f"N = {N}" + (f", Richardson {'N, 2N' if r == 2 else 'N, 2N, 4N'}" if r else "")
-    batch = opts.get("batch", inspect.signature(rodopt.sweep).parameters["batch"].default)
-    return text + f", batch {batch}" + ("" if "batch" in opts else " (default)")
+    return text + f", batch {opts.get('batch', 'default')}" + (", jit" if opts.get("jit") else "")
 
 
 # ----------------------------------------------------------------------- solve_bvp peer

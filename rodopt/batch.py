@@ -9,10 +9,12 @@ rodopt's scaling, Richardson's one-branch test), and a point that fails inside a
 neighbours; ``res.stats.extra["batch"]`` says which happened.
 
 The result of a batched point is the same ``Result`` a lone ``solve`` returns (the same
-NLP, tolerance and checks), except for the timings: ``stats.solve_seconds`` and
-``stats.wall_seconds`` are the point's share (1/K) of the batch's IPOPT call and of the
-whole call, ``stats.iterations`` the batch's iterations, and ``extra["batch"]`` holds
-the batch's size and its whole IPOPT time.
+NLP and checks; IPOPT's termination test runs over the whole batch, so it is rodopt's
+per-point check that vouches for each point), except for the timings:
+``stats.solve_seconds``, ``stats.build_seconds`` and ``stats.wall_seconds`` are the
+point's share (1/K) of the batch's IPOPT call, build and whole call,
+``stats.iterations`` the batch's iterations, and ``extra["batch"]`` holds the batch's
+size and its whole IPOPT time.
 """
 from __future__ import annotations
 
@@ -32,13 +34,12 @@ from rodopt.nlp.assemble import (
 )
 from rodopt.nlp.batch import angles_many, level_arrays, positions_many, tangents_many
 from rodopt.nlp.cache import get_batch
-from rodopt.nlp.guess import start_point
+from rodopt.nlp.guess import start_point, warm_multipliers
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import (
-    BRANCH_FACTOR,
-    ENERGY_FACTOR,
     Levels,
+    branch_gaps,
     branch_mismatch,
     check_levels,
     combine,
@@ -47,11 +48,12 @@ from rodopt.nlp.richardson import (
     level_shapes,
     levels_start,
     richardson_result,
+    turning_many,
 )
 from rodopt.nlp.status import make as make_status
 from rodopt.nlp.structure import structure_of
 
-from .result import Result
+from .result import Result, Solution
 from .scene import Ring, Scene
 from .solve import is_far, solve
 from .validate import integer
@@ -103,7 +105,7 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         starts = [initial] * len(scenes)
     opts = {**SOLVE_OPTIONS, **options}
     alone = batch == 1 or opts["seek"] is not None or opts["graph"] != "mx" or opts["jit"]
-    plans = [None if alone else _plan(scene, N, opts) for scene in scenes]
+    plans = [None if alone else _plan(scene, N, opts, s) for scene, s in zip(scenes, starts)]
     out: list = [None] * len(scenes)
     i = 0
     while i < len(scenes):
@@ -120,13 +122,15 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     return out
 
 
-def _plan(scene, N: int, opts: dict) -> Optional[tuple]:
-    """``(structures, parameters)`` of a batchable scene, None for one solved alone."""
+def _plan(scene, N: int, opts: dict, start=None) -> Optional[tuple]:
+    """``(structures, parameters)`` of a batchable scene (started from ``start``), None
+    for one solved alone (``solve`` then says what is wrong, if anything)."""
     if not isinstance(scene, (Scene, Ring)) or is_far(scene) or (isinstance(scene, Scene) and scene.self_contact):
         return None
     richardson = opts["richardson"]
     if richardson is not None and (isinstance(scene, Ring) or opts["length_mode"] != "equal"
-                                   or richardson not in (2, 3) or isinstance(richardson, bool)):
+                                   or isinstance(richardson, bool) or not isinstance(richardson, (int, np.integer))
+                                   or richardson not in (2, 3) or isinstance(start, Solution)):
         return None  # solve() says why
     st = structure_of(scene, N, length_mode=opts["length_mode"], variant=opts["variant"], clamp=opts["clamp"],
                       model=opts["model"], mesh_bound=opts["mesh_bound"], penalty=opts["penalty"])
@@ -151,7 +155,7 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
              for scene, s in zip(scenes, starts)]
     n, m, _ = bnlp.point_sizes
     P = np.concatenate(ps)
-    lam0 = _start_multipliers(starts, m) if ipopt.get("warm_start_init_point") == "yes" else None
+    lam0 = _start_multipliers(starts, begun, sts, base) if ipopt.get("warm_start_init_point") == "yes" else None
     t1 = time.perf_counter()
     build = 0.0 if reused else t1 - t0
     x, lam, ipstats, status = run_solver(bnlp, np.concatenate([b[0] for b in begun]), P, lam0)
@@ -184,18 +188,19 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     return out
 
 
-def _start_multipliers(starts: list, m: int) -> Optional[np.ndarray]:
-    """The batch's start multipliers (K·m,) from its starts (Results or Solutions, one
-    per level with Richardson) when every one has them, else None."""
+def _start_multipliers(starts: list, begun: list, sts: tuple, base) -> Optional[np.ndarray]:
+    """The batch's start multipliers (K·m,) when every point starts exactly (``begun``)
+    from a point of the same structure(s) with multipliers (``warm_multipliers``), else
+    None."""
+    levels = getattr(base, "levels", None) or [base]
     out = []
-    for s in starts:
+    for s, (_, warm) in zip(starts, begun):
         sols = s if isinstance(s, tuple) else (getattr(s, "levels", ()) or (getattr(s, "solution", s),))
-        lams = [getattr(q, "lam_g", None) for q in sols]
-        if any(lam is None for lam in lams):
+        lams = [warm_multipliers(q, st, lv) for q, st, lv in zip(sols, sts, levels)] if len(sols) == len(sts) else []
+        if not warm or not lams or any(lam is None for lam in lams):
             return None
         out.append(np.concatenate(lams))
-    lam = np.concatenate(out)
-    return lam if lam.size == m * len(starts) else None
+    return np.concatenate(out)
 
 
 def _levels_result(scene, sts: list, stack, p, x, lam, status, posts: list, ipstats: dict,
@@ -233,14 +238,9 @@ def _planar_levels(scenes: list, sts: list, bnlp, x, P, lam, status, ipstats: di
         viol = np.maximum(viol, v)
         t.append(tangents_many(lv, a.x, Pk))
         X.append(positions_many(lv, a, t[-1]))
-    for k in range(len(sts) - 1):  # one branch: as branch_mismatch, for K points at once
-        turn = np.arccos(np.clip(np.sum(t[k][:, :-1] * t[k][:, 1:], axis=2), -1.0, 1.0)).max(axis=1, initial=0.0)
-        psi2 = np.maximum(turn**2, (1.0 / sts[k].N) ** 2)
-        dx = np.linalg.norm(X[k + 1][:, ::2] - X[k], axis=2).max(axis=1)
-        a, b = arrays[k], arrays[k + 1]
-        de = np.abs((b.bending + b.twist - b.work) - (a.bending + a.twist - a.work))
-        scale = np.abs(a.bending) + np.abs(a.twist) + np.abs(a.work)
-        ok &= (dx <= BRANCH_FACTOR * psi2 + 1e-8) & (de <= ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10)
+    energies = [(a.bending, a.twist, a.work) for a in arrays]
+    for gap in branch_gaps(X, [turning_many(tk) for tk in t], energies):  # one branch, as branch_mismatch
+        ok &= gap[0]
     Xr, dX = combine([Y[:, :: 2**k] for k, Y in enumerate(X)])
     E = [combine([getattr(a, name) for a in arrays]) for name in ("bending", "twist", "work")]
     Dr, dD = combine([a.dLdp for a in arrays])

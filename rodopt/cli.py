@@ -540,8 +540,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler, e.g. tcp://host:8786")
     s.add_argument("--chunk-size", dest="chunk_size", type=int, metavar="K",
                    help="points per task (default: from the time of the first point and the overhead of a task)")
-    s.add_argument("--batch", type=int, metavar="K", default=BATCH,
-                   help=f"points of a line per IPOPT call (default {BATCH}; 1: one point per call)")
+    s.add_argument("--batch", type=int, metavar="K",
+                   help=f"points of a line per IPOPT call (default {BATCH} for planar scenes, else 1; "
+                   "1: one point per call)")
     s.add_argument("--fresh", action="store_true", help="discard the checkpoints of an earlier sweep to --out")
     s.add_argument("--no-stability", dest="no_stability", action="store_true",
                    help="skip the stability verdicts (faster)")

@@ -35,6 +35,14 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
     for a wrong shape, non-numbers, non-finite entries, or a zero vector where a direction
     is needed.
     """
+    if (isinstance(value, tuple) and len(value) in (2, 3)
+            and all(isinstance(v, (float, int)) and not isinstance(v, bool) for v in value)):
+        try:
+            v = tuple(float(x) for x in value) + ((0.0,) if len(value) == 2 else ())
+        except OverflowError:  # a huge int: the checks below say what is wrong
+            v = (math.inf,)
+        if all(math.isfinite(x) for x in v) and not unit:  # the common case, without numpy
+            return v
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a sequence of 2 or 3 real numbers, got {value!r}")
     try:

@@ -117,3 +117,69 @@ def test_bad_input_is_refused():
         rodopt.solve_many([cantilever(1.0), cantilever(2.0)], 20, initial=[None])
     with pytest.raises(ValueError, match="batch must be an integer"):
         rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, batch=1.5)
+
+
+def test_the_sweep_batches_planar_lines_by_default_and_3d_points_one_at_a_time():
+    planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
+    assert planar["batch"].max() == 16 and planar["success"].all()
+
+    def twisted(turns):
+        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    framed = rodopt.sweep(twisted, {"turns": [0.1, 0.15, 0.2, 0.25, 0.3]}, 10, workers=1, stability=False)
+    assert set(framed["model"]) == {"framed"} and set(framed["batch"]) == {1} and framed["success"].all()
+
+
+def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
+    """IPOPT solves the batch, but rodopt's own stationarity check refuses one point (made
+    to here: its residual is reported huge): that point, and only it, is solved alone."""
+    import rodopt.batch as Bt
+    real = Bt.stationarity_many
+
+    def refusing_the_third(nlp, x, p, dLdx, dLdp):
+        r, force, roundoff = real(nlp, x, p, dLdx, dLdp)
+        if len(r) == 4:
+            r = r.copy()
+            r[2] = 1e9
+        return r, force, roundoff
+    monkeypatch.setattr(Bt, "stationarity_many", refusing_the_third)
+    first = rodopt.solve(cantilever(1.0), 16, richardson=3)
+    many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3, 1.4)], 16, initial=first, batch=4,
+                             richardson=3)
+    alone = [m.stats.extra["batch"]["alone"] for m in many]
+    assert alone[2] == "in the batch of 4: refused by rodopt's checks"
+    assert alone[:2] + alone[3:] == [None, None, None]
+    ref = cantilever_tip_load(alpha=1.3, angle=-np.pi / 2)
+    assert many[2].success and np.max(np.abs(many[2].tip[:2] - ref.tip[:2])) < 2e-6  # as in the first test
+
+
+def test_framed_richardson_points_and_contact_multipliers_in_a_batch():
+    """The per-point path of non-planar Richardson levels (``check_levels``,
+    ``branch_mismatch``, ``extrapolated`` per point) gives the lone solve's result; and a
+    batch of contact points warm-started with IPOPT's multipliers
+    (``CONTACT_WARM_START``) gives the lone solves' contact forces."""
+    def twisted(turns):
+        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    first = rodopt.solve(twisted(0.2), 8, richardson=2)
+    many = rodopt.solve_many([twisted(t) for t in (0.22, 0.24, 0.26)], 8, initial=first, batch=3, richardson=2)
+    for t, m in zip((0.22, 0.24, 0.26), many):
+        alone = rodopt.solve(twisted(t), 8, richardson=2, initial=first)
+        assert m.success and m.stats.extra["batch"]["alone"] is None and len(m.levels) == 2
+        np.testing.assert_allclose(m.positions, alone.positions, atol=1e-7)
+
+    from rodopt.nlp.ipopt import CONTACT_WARM_START
+
+    def floor(alpha):  # the cantilever pushed onto a floor 0.3 below it (tests/test_contact.py)
+        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 1.0, radius=0.01),
+                            start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+                            end=rodopt.Free(force=(0.0, -alpha, 0.0)),
+                            obstacles=[rodopt.Plane((0, -0.31, 0), (0, 1, 0))])
+    start = rodopt.solve(floor(5.0), 40)
+    assert start.contact.active.any()
+    many = rodopt.solve_many([floor(a) for a in (5.2, 5.4, 5.6)], 40, initial=start, batch=3,
+                             ipopt=dict(CONTACT_WARM_START))
+    for a, m in zip((5.2, 5.4, 5.6), many):
+        alone = rodopt.solve(floor(a), 40)
+        assert m.success and m.stats.extra["batch"]["alone"] is None
+        np.testing.assert_allclose(m.contact.forces, alone.contact.forces, atol=1e-6)

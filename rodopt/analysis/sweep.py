@@ -52,8 +52,9 @@ FORMATS = ("parquet", "csv")
 PREDICTORS = ("secant", "previous")
 #: default chunk sizes stay within these bounds (see ``default_chunk_size``) ...
 CHUNK_BOUNDS = (4, 250)
-#: ... and below this many seconds of work
+#: ... and below this many seconds of work; with batching, at least this many batches
 CHUNK_SECONDS = 30.0
+CHUNK_BATCHES = 4
 #: the driver refuses the sweep as bad input if the scenes or solves of this many first
 #: points are all refused (ValueError); otherwise refused points are rows (status error)
 PROBE_POINTS = 25
@@ -226,17 +227,23 @@ def plan_chunks(grid: Grid, remaining, chunk_size: int) -> list:
     return chunks
 
 
-def default_chunk_size(points: int, workers: int, point_seconds: float, task_seconds: float) -> int:
+def default_chunk_size(points: int, workers: int, point_seconds: float, task_seconds: float,
+                       batch: int = 1) -> int:
     """Points per chunk.  With ``n`` points, ``W`` workers, ``t`` seconds a point and
     ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + c t / 2``
     (the last: the tail, half a chunk on average), least at ``c = √(2 n o / (W t))``; at
     most ``n / W`` (every worker gets work), ``CHUNK_SECONDS`` of work (an interrupt or a
-    lost worker costs at most that) and ``CHUNK_BOUNDS``.  In this process (``o = 0``)
-    chunks only bound what an interrupt loses."""
+    lost worker costs at most that) and ``CHUNK_BOUNDS``.  With ``batch`` > 1 a chunk is
+    also at least ``CHUNK_BATCHES`` batches (up to ``n / W``): its first two points are
+    solved alone, the first from the default start, at several times a batched point's
+    cost.  In this process (``o = 0``) chunks only bound what an interrupt loses."""
     lo, hi = CHUNK_BOUNDS
     t = max(point_seconds, 1e-4)
+    share = -(-points // max(1, workers))
     c = math.sqrt(2.0 * points * task_seconds / (workers * t)) if task_seconds > 0 else hi
-    c = min(c, -(-points // max(1, workers)), CHUNK_SECONDS / t, hi)
+    c = min(c, share, CHUNK_SECONDS / t, hi)
+    if batch > 1:
+        c = max(c, min(CHUNK_BATCHES * batch, share))
     return int(max(lo, round(c)))
 
 
@@ -375,7 +382,7 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
     becomes a row with status ``error``) unless the first ``PROBE_POINTS`` all are: then
     the input is bad (an unknown parameter, an option the solver refuses).  Returns the
     seconds of a point (the solve without the build, and the stability analysis), which
-    sizes the chunks."""
+    sizes the chunks, and the model it was solved in (which sets the default batch)."""
     import inspect
     if not callable(make_scene):
         raise ValueError(f"make_scene must be callable, got {type(make_scene).__name__}")
@@ -406,8 +413,8 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
             res.__dict__.pop("stability", None)
             with blas_limit():  # again, for the time of a point without the builds
                 _ = res.stability
-            return time.perf_counter() - t1 + res.stats.solve_seconds
-        return max(time.perf_counter() - t0 - res.stats.build_seconds, res.stats.solve_seconds)
+            return time.perf_counter() - t1 + res.stats.solve_seconds, res.stats.model
+        return max(time.perf_counter() - t0 - res.stats.build_seconds, res.stats.solve_seconds), res.stats.model
     shown = min(len(grid.points), PROBE_POINTS)
     raise ValueError(f"{first}" + (f" (and at each of the first {shown} points)" if shown > 1 else "")) from None
 
@@ -415,7 +422,8 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
 def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, workers: Optional[int] = None,
           scheduler=None, chunk_size: Optional[int] = None, along: Optional[str] = None,
           stability: bool = True, warm: bool = True, predictor: str = "secant", initial=None,
-          resume: bool = True, progress=False, retries: int = 2, batch: int = BATCH, **solve_options):
+          resume: bool = True, progress=False, retries: int = 2, batch: Optional[int] = None,
+          **solve_options):
     """Solve ``make_scene(**params)`` at every point of ``grid``; one table row per point.
 
     Parameters
@@ -447,14 +455,18 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         Compute each point's stability verdict and smallest reduced eigenvalue.
     warm : bool
         Warm-start from the neighbours (False: every point from ``initial``).
-    batch : int
-        Points of a line solved together in one IPOPT call (``rodopt.solve_many``), all
-        from the nearest converged neighbour; each is still checked on its own, and a
-        point that fails in a batch is solved alone (secant, neighbour, default).  1: one
-        point per call, each from the secant predictor of the two before it.
+    batch : int, optional
+        Points of a line solved together in one IPOPT call (``rodopt.solve_many``), from
+        the secant through the last two converged points; each is still checked on its
+        own, and a point that fails in a batch is solved alone (secant, neighbour,
+        default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
+        planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
+        dominates, and 1 otherwise (a 3D point's cost is its Hessian, and a batch's
+        longer predictions cost iterations: 29 against 55 points/s measured on the 45°
+        bend, ``results/sweep-3d.md``).
     predictor : {"secant", "previous"}
-        Start from the secant through the last two points of the line, or from the last
-        point (``richardson`` always uses the last point).
+        Start from the secant through the last two points of the line (for every
+        Richardson level), or from the last point.
     initial : optional
         The default start of every point (see ``solve``); None: the default curve.
     resume : bool
@@ -499,14 +511,17 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
     if "initial" in solve_options:
         raise ValueError("initial is a keyword of sweep itself")
-    batch = integer("batch", batch, minimum=1)
+    if batch is not None:
+        batch = integer("batch", batch, minimum=1)
     path, fmt = check_out(out) if out is not None else (None, None)
     runner = open_runner(workers, scheduler)  # a pool starts its processes at the first chunk
     complete, message, clean = False, "", False
     try:
         check_picklable("make_scene", make_scene, runner.kind)
         check_picklable("initial", initial, runner.kind)
-        point_seconds = _probe(make_scene, g, N, solve_options, initial, stability)
+        point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
+        if batch is None:
+            batch = BATCH if model == "planar" else 1
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},
@@ -515,7 +530,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         store = Checkpoints(path, manifest, fresh=not resume) if path is not None else None
         done = store.load() if store is not None else {}
         remaining = [i for i in range(len(g.points)) if i not in done]
-        size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds)
+        size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds,
+                                                batch)
         # a chunk is named by its first point: unique across resumed runs too
         tasks = [ChunkTask(f"c{chunk[0]:06d}", [(i, _line_of(g, i), g.points[i]) for i in chunk], make_scene, N,
                            solve_options, stability, warm, predictor, initial, g.names, g.scales, batch)

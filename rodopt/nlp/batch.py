@@ -10,7 +10,7 @@ A point is one structure (``RodNLP``) or the Richardson levels of one scene
 gives every point's energies, constraints and multiplier-derived values.
 
 The points are coupled only through IPOPT's shared iterations: a point that does not
-converge stops the whole call, and the driver (``rodopt.solve.solve_many``) then solves
+converge stops the whole call, and the driver (``rodopt.batch.solve_many``) then solves
 every point alone; a point that IPOPT accepts but rodopt's own checks refuse is solved
 alone too.  What one point's result reports is therefore always that point's own check.
 """

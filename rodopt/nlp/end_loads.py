@@ -139,8 +139,10 @@ _ROTATION_MARGIN = 2e-3
 #: ψ and the rod's own lifted rotation agree to this (relative): they are the same rotation
 _LIFT_TOL = 1e-6
 #: the ghost frame may turn at most this far from the last edge's frame (radians): the
-#: half cell's twist angle wraps at π, so a moment could otherwise unwind it by 2π
-_HALF_CELL_LIMIT = 0.5 * math.pi
+#: half cell's twist angle wraps at π, so a moment could otherwise unwind it by 2π.  The
+#: NLP's row keeps the turn ≤ π/2; a point is refused a margin before it, so that a point
+#: the row holds (active, an artificial support) is never a success, as for |ψ| above
+_HALF_CELL_LIMIT = 0.5 * math.pi * (1.0 - _ROTATION_MARGIN)
 
 
 def rotation_failure(st: Structure, slices: dict, x: np.ndarray, p: np.ndarray) -> Optional[str]:
@@ -167,7 +169,7 @@ def rotation_failure(st: Structure, slices: dict, x: np.ndarray, p: np.ndarray) 
     ghost = Rotation.from_rotvec(psi).as_matrix() @ ref
     turn = float(np.arccos(np.clip(0.5 * (np.trace(ghost @ last.T) - 1.0), -1.0, 1.0)))
     if turn > _HALF_CELL_LIMIT:
-        return (f"the end section turned by {turn:.3g} rad against the last edge (more than π/2 over half "
+        return (f"the end section turned by {turn:.3g} rad against the last edge (π/2 or more over half "
                 "an edge): the discrete end has wrapped; refine N")
     if st.end_load == "semi-tangential":
         # ψ must be the rod's own rotation: the frames from the start clamp along the edges

@@ -312,6 +312,15 @@ def warm_start(nlp, st, sol, scene, x0: Optional[np.ndarray] = None) -> Optional
     return x
 
 
+def warm_multipliers(sol, st, nlp) -> Optional[np.ndarray]:
+    """The constraint multipliers (m,) of the NLP point ``sol`` for ``nlp`` (structure
+    ``st``), or None: only a point of the very same structure has the same rows (a
+    self-contact point with other pairs, another variant or load does not)."""
+    if sol is None or getattr(sol, "lam_g", None) is None or sol.structure != st or len(sol.lam_g) != nlp.n_con:
+        return None
+    return sol.lam_g
+
+
 def start_point(nlp, st, scene, initial) -> tuple:
     """The start ``(x0, warm)`` of a single solve of ``scene`` by ``nlp`` (structure
     ``st``): the exact NLP point of a ``Result``/``Solution`` of the same variables

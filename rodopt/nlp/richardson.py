@@ -76,29 +76,48 @@ def resolution(shape) -> float:
     """ψ: the largest turning angle between neighbouring edges (and twist angle, with
     directors) of a level, radians."""
     t = shape.frames[:, :, 0]
-    psi = float(np.max(np.arccos(np.clip(np.sum(t[:-1] * t[1:], axis=1), -1.0, 1.0)), initial=0.0))
+    psi = float(turning_many(t[None])[0])
     if shape.state.d2 is not None and len(t) > 1:
         psi = max(psi, float(np.max(np.abs(frame_twists(shape.frames)))))
     return psi
 
 
+def turning_many(t: np.ndarray) -> np.ndarray:
+    """The largest turning angle between neighbouring edges of K levels' unit tangents
+    ``t`` (K, N, 3), radians, (K,)."""
+    return np.arccos(np.clip(np.sum(t[:, :-1] * t[:, 1:], axis=2), -1.0, 1.0)).max(axis=1, initial=0.0)
+
+
+def branch_gaps(X: list, psi: list, energies: list) -> list:
+    """The one-branch test of consecutive levels for K points at once: ``X`` the levels'
+    nodes (K, N_l+1, 3) in units of L, ``psi`` their resolutions (K,) (``resolution``),
+    ``energies`` their (bending, twist, work) arrays (K,) each, nondimensional.  One
+    ``(ok, dx, de, psi2)`` per pair of levels, (K,) arrays: the levels differ by no more
+    than one branch's O(h²) — (κh)² where the shape turns fast (boundary layers), (h/L)²
+    of the shape's own scale where it is nearly straight."""
+    out = []
+    for k in range(len(X) - 1):
+        psi2 = np.maximum(psi[k] ** 2, (1.0 / (X[k].shape[1] - 1)) ** 2)
+        dx = np.linalg.norm(X[k + 1][:, ::2] - X[k], axis=2).max(axis=1)
+        (ba, ta, wa), (bb, tb, wb) = energies[k], energies[k + 1]
+        de = np.abs((bb + tb - wb) - (ba + ta - wa))
+        scale = np.abs(ba) + np.abs(ta) + np.abs(wa)
+        ok = (dx <= BRANCH_FACTOR * psi2 + 1e-8) & (de <= ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10)
+        out.append((ok, dx, de, psi2))
+    return out
+
+
 def branch_mismatch(shapes: list, posts: list, L: float) -> Optional[str]:
-    """None if consecutive levels differ by no more than one branch's O(h²); else what
-    differs (nondimensional energies in ``posts``, nodes in ``shapes``)."""
-    for k in range(len(shapes) - 1):
-        a, b = shapes[k], shapes[k + 1]
-        # the O(h²) of one branch: (κh)² where the shape turns fast (boundary layers), and
-        # (h/L)² of the shape's own scale where it is nearly straight
-        psi2 = max(resolution(a) ** 2, (1.0 / (len(a.X) - 1)) ** 2)
-        dx = float(np.max(np.linalg.norm(b.X[::2] - a.X, axis=1))) / L
-        pa, pb = posts[k], posts[k + 1]
-        ea, eb = pa.bending + pa.twist - pa.work, pb.bending + pb.twist - pb.work
-        scale = abs(pa.bending) + abs(pa.twist) + abs(pa.work)
-        de = abs(eb - ea)
-        if dx > BRANCH_FACTOR * psi2 + 1e-8 or de > ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10:
-            Na, Nb = len(a.X) - 1, len(b.X) - 1
-            return (f"levels N = {Na} and {Nb} differ by {dx:.3g} L in shape and {de:.3g} B/L in "
-                    f"energy, against ψ² = {psi2:.3g} for one branch")
+    """None if consecutive levels differ by no more than one branch's O(h²)
+    (``branch_gaps``); else what differs (nondimensional energies in ``posts``, nodes in
+    ``shapes``)."""
+    gaps = branch_gaps([s.X[None] / L for s in shapes], [np.array([resolution(s)]) for s in shapes],
+                       [(np.array([q.bending]), np.array([q.twist]), np.array([q.work])) for q in posts])
+    for k, (ok, dx, de, psi2) in enumerate(gaps):
+        if not ok[0]:
+            Na, Nb = len(shapes[k].X) - 1, len(shapes[k + 1].X) - 1
+            return (f"levels N = {Na} and {Nb} differ by {dx[0]:.3g} L in shape and {de[0]:.3g} B/L in "
+                    f"energy, against ψ² = {psi2[0]:.3g} for one branch")
     return None
 
 
@@ -156,8 +175,13 @@ def start_of(stack, sts: list, initial, scene) -> Optional[np.ndarray]:
         return None
     x0s = [None] * len(sts)
     if sts[0].model == "framed" and levels[0].scene is not None:  # retwist unpacks: the first nodes
-        posts = stack.post_values(np.concatenate([sol.x for sol in levels]), levels[0].p, np.zeros(stack.n_con))
-        x0s = [q.x0 for q in posts]
+        if any("node" in lv.slices for lv in stack.levels):  # node variables: their true positions
+            posts = stack.post_values(np.concatenate([sol.x for sol in levels]), levels[0].p,
+                                      np.zeros(stack.n_con))
+            x0s = [q.x0 for q in posts]
+        else:  # pack reads only a free start's node (a variable) — no post call needed
+            x0s = [sol.x[lv.slices["x0"]] if "x0" in lv.slices else np.zeros(3)
+                   for sol, lv in zip(levels, stack.levels)]
     xs = [warm_start(lv, st, sol, scene, x0) for lv, st, sol, x0 in zip(stack.levels, sts, levels, x0s)]
     return None if any(x is None for x in xs) else np.concatenate(xs)
 
