@@ -272,7 +272,7 @@ def solve_self_contact(scene: Scene, st, p: np.ndarray, opts: dict, initial, gra
         raise ValueError(f"self_contact needs edges no longer than the rod's radius (h = L/N = {L / st.N:.3g} > "
                          f"Rod.radius = {a:.3g}): node distances then resolve contact to O(h²/a); use "
                          f"N >= {math.ceil(L / a)}")
-    pairs = set(close_pairs(initial_positions(scene, st, initial), st, a, PAIR_MARGIN))
+    pairs = set(close_pairs(initial_positions(scene, st, initial, opts, graph, jit), st, a, PAIR_MARGIN))
     rounds, prev = [], initial
     for _ in range(PAIR_ROUNDS):
         res = solve_structure(scene, replace(st, self_pairs=tuple(sorted(pairs))), p, opts, prev, graph, jit)
@@ -292,8 +292,13 @@ def solve_self_contact(scene: Scene, st, p: np.ndarray, opts: dict, initial, gra
     return res
 
 
-def initial_positions(scene, st, initial) -> np.ndarray:
-    """Nodes (N+1, 3) of the start, in length units (for the first broad phase)."""
+def initial_positions(scene, st, initial, opts: dict, graph: str, jit: bool) -> np.ndarray:
+    """Nodes (N+1, 3) of the start, in length units (for the first broad phase); a
+    predicted NLP point (``Solution``, as ``continuation``'s secant predictor hands over)
+    is unpacked by the NLP of its own structure."""
+    if isinstance(initial, Solution):
+        nlp, _ = guarded_build(lambda: get_nlp(initial.structure, opts, graph, jit))
+        return nlp.unpack(initial.x, initial.p).positions * scene.rod.length
     es = initial_state(scene, st.N, initial, nodes=st.node_fractions(), directors=False)
     return es.positions * scene.rod.length
 
