@@ -41,8 +41,14 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
             v = tuple(float(x) for x in value) + ((0.0,) if len(value) == 2 else ())
         except OverflowError:  # a huge int: the checks below say what is wrong
             v = (math.inf,)
-        if all(math.isfinite(x) for x in v) and not unit:  # the common case, without numpy
-            return v
+        if all(math.isfinite(x) for x in v):  # the common case, without numpy
+            if not unit:
+                return v
+            big = max(abs(x) for x in v)
+            if big > 0.0:
+                w = tuple(x / big for x in v)  # scale first, as below
+                n = math.hypot(*w)
+                return (w[0] / n, w[1] / n, w[2] / n)
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a sequence of 2 or 3 real numbers, got {value!r}")
     try:
