@@ -581,8 +581,20 @@ def _lines_distance(p, dp, q, dq) -> float:
     return float(abs(np.dot(p - q, n)) / np.linalg.norm(n))
 
 
+class Loaded:
+    """The loads of a ``Scene`` or ``Ring`` by kind (its ``loads`` field)."""
+
+    @property
+    def uniform_loads(self) -> Tuple[UniformLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, UniformLoad))
+
+    @property
+    def point_loads(self) -> Tuple[PointLoad, ...]:
+        return tuple(q for q in self.loads if isinstance(q, PointLoad))
+
+
 @dataclass(frozen=True)
-class Scene:
+class Scene(Loaded):
     """A rod between two supports under loads.
 
     Parameters
@@ -685,14 +697,6 @@ class Scene:
                                  "span); let one of them slide (slide=...)")
 
     @property
-    def uniform_loads(self) -> Tuple[UniformLoad, ...]:
-        return tuple(q for q in self.loads if isinstance(q, UniformLoad))
-
-    @property
-    def point_loads(self) -> Tuple[PointLoad, ...]:
-        return tuple(q for q in self.loads if isinstance(q, PointLoad))
-
-    @property
     def anchor(self) -> np.ndarray:
         """The point the scene is held at, (3,): the start support's position, else the
         end's (one of them holds the rod)."""
@@ -750,7 +754,7 @@ class Scene:
 
 
 @dataclass(frozen=True)
-class Ring:
+class Ring(Loaded):
     """A closed rod: the last node joins the first, tangent and frame continuous.
 
     Parameters
@@ -845,14 +849,6 @@ class Ring:
             raise ValueError(f"Ring.loads: the net load on a free ring must vanish (otherwise it has no "
                              f"equilibrium: it accelerates away), got the resultant {tuple(total.tolist())} "
                              "(point forces plus L × force_per_length); balance the loads")
-
-    @property
-    def uniform_loads(self) -> Tuple[UniformLoad, ...]:
-        return tuple(q for q in self.loads if isinstance(q, UniformLoad))
-
-    @property
-    def point_loads(self) -> Tuple[PointLoad, ...]:
-        return tuple(q for q in self.loads if isinstance(q, PointLoad))
 
     @property
     def net_load(self) -> np.ndarray:
