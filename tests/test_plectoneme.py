@@ -144,3 +144,21 @@ def test_the_contact_point_is_stable_but_for_the_axial_symmetry(branch):
     assert abs(float(np.sum(m * rot))) / (np.linalg.norm(m) * np.linalg.norm(rot)) > 1 - 1e-6
     assert st.eigenvalues[1] > 1.0  # every other direction raises the energy
     assert str(branch.results[0].stability.verdict) == "unstable"  # the planar start
+
+
+def test_a_step_that_carries_the_rod_through_itself_is_refused(branch):
+    """Past ≈ 2.27 turns the branch ends (a fold): the next solve lands on a state with two
+    turns less of twist + writhe, reached by a strand passing through another between
+    the two points (node-pair rows hold only the pairs close at the start of a solve).
+    ``continuation`` checks twist + writhe from step to step (continuous but for ±2 at a
+    passage, ``LINK_JUMP``), halves the step, and stops there: the branch is not
+    reported complete, and every point it keeps changes twist + writhe by about the
+    turns added (ΔLk = Δturns to 0.02 per 0.05-turn step; measured up to 0.015)."""
+    from rodopt.analysis.continuation import linking
+    values = np.round(np.arange(2.05, 2.4 + 1e-9, 0.05), 10)
+    br = R.continuation(_scene, values, N, initial=branch.results[-1], stability=False, max_halvings=3)
+    assert not br.complete and "passed through itself" in br.message
+    lk = [linking(branch.results[-1])] + [linking(r) for r in br.results]
+    turns = [2.0] + list(br.parameter)
+    for a, b, ta, tb in zip(lk[:-1], lk[1:], turns[:-1], turns[1:]):
+        assert abs((b - a) - (tb - ta)) < 0.02 * max(1.0, (tb - ta) / 0.05), (ta, tb, a, b)

@@ -9,6 +9,7 @@ smallest reduced-Hessian eigenvalue and refines it with Brent's method.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -17,6 +18,7 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
+from rodopt.discrete.geometry import writhe
 from rodopt.nlp.ipopt import CONTACT_WARM_START
 from rodopt.result import Result, Solution
 from rodopt.scene import Scene
@@ -135,6 +137,7 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
     t0 = time.perf_counter()
     target_i = 0
     bar = progress_bar(progress, len(values), "continuation")
+    last_link = None  # self-contact: twist + writhe of the last point (a jump of ±2 is a self-passage)
     try:
         prev_guess = initial
         while target_i < len(values):
@@ -155,17 +158,27 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
                     res = solve(scene, N, initial=guess, **opts)
                 if res is None or not res.success:
                     res = solve(scene, N, initial=guess, **solve_options)
-                if res.success:
+                passed = None
+                if res.success and getattr(scene, "self_contact", False):
+                    lk = linking(res)
+                    if last_link is not None and abs(lk - last_link) > LINK_JUMP:
+                        passed = (f"the rod passed through itself between parameters {lo:.8g} and {v:.8g} "
+                                  f"(twist + writhe jumped from {last_link:.4f} to {lk:.4f}): another branch")
+                if res.success and passed is None:
                     break
                 if lo is None or halvings >= max_halvings:
                     complete = False
-                    message = (f"stopped at parameter {v:.8g}: {res.status} ({res.message}); "
-                               f"last converged value {lo!r}")
+                    message = (f"stopped at parameter {v:.8g}: "
+                               + (passed if passed else f"{res.status} ({res.message})")
+                               + f"; last converged value {lo!r}")
+                    res = None if passed else res
                     break
                 v = 0.5 * (lo + v)
                 halvings += 1
-            if not res.success:
+            if res is None or not res.success:
                 break
+            if getattr(scene, "self_contact", False):
+                last_link = lk
             if stability:
                 _ = res.stability
             pts.append((v, res))
@@ -205,6 +218,20 @@ def _predict(pts, v: float):
     # solve() does not spread the turns a second time; it keeps the last point's
     # multipliers (an interior-point warm start reads them, CONTACT_WARM_START)
     return Solution(b.structure, b.x + (b.x - a.x) * w, b.p + (b.p - a.p) * w, b.lam_g)
+
+
+#: with self-contact, a step whose twist + writhe (``linking``) changes by more than this
+#: is refused (halved): the sum changes by the turns the clamps add, continuously, except
+#: where two strands pass through each other, where it jumps by ±2 — and the node-pair
+#: rows only hold the pairs that were close at the start of a solve, so a long step can
+#: carry a strand through another (seen at 2.3 turns in tests/test_plectoneme.py's scene)
+LINK_JUMP = 1.0
+
+
+def linking(res: Result) -> float:
+    """Twist + writhe of a result's centreline and frames (turns): the frames' twist
+    angles over 2π plus ``rodopt.discrete.geometry.writhe`` of the nodes."""
+    return float(np.sum(res.twist_angles)) / (2.0 * math.pi) + writhe(res.positions)
 
 
 #: halvings of a secant step that would carry a node into an obstacle

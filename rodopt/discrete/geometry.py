@@ -184,3 +184,38 @@ def _rotation(w: np.ndarray) -> np.ndarray:
     k = w / a
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     return np.eye(3) + math.sin(a) * K + (1.0 - math.cos(a)) * (K @ K)
+
+
+def writhe(X: np.ndarray) -> float:
+    """The writhe of the polyline ``X`` (N+1, 3): the Gauss double integral over pairs of
+    its edges, each pair's exact solid angle (Klenin & Langowski 2000, method 1a; edges
+    sharing a node add nothing).  Continuous in the nodes except where two edges pass
+    through each other, where it jumps by ±2 — which is what ``rodopt.continuation``
+    uses it for.  O(N²) time and memory per call (in blocks of rows)."""
+    P = np.asarray(X, dtype=float)
+    n = len(P) - 1
+    if n < 3:
+        return 0.0
+    a, b = P[:-1], P[1:]
+    total = 0.0
+    block = max(1, 2_000_000 // max(n, 1))
+    for lo in range(0, n, block):
+        i = np.arange(lo, min(n, lo + block))[:, None]
+        j = np.arange(n)[None, :]
+        keep = j > i + 1  # each unordered pair once, neighbours excluded
+        ii, jj = np.broadcast_to(i, keep.shape)[keep], np.broadcast_to(j, keep.shape)[keep]
+        if ii.size == 0:
+            continue
+        p1, p2, p3, p4 = a[ii], b[ii], a[jj], b[jj]
+        r13, r14, r23, r24 = p3 - p1, p4 - p1, p3 - p2, p4 - p2
+
+        def unit(v):
+            nv = np.linalg.norm(v, axis=1)
+            return v / np.where(nv > 0.0, nv, 1.0)[:, None]
+        n1, n2 = unit(np.cross(r13, r14)), unit(np.cross(r14, r24))
+        n3, n4 = unit(np.cross(r24, r23)), unit(np.cross(r23, r13))
+        omega = sum(np.arcsin(np.clip(np.sum(u * v, axis=1), -1.0, 1.0))
+                    for u, v in ((n1, n2), (n2, n3), (n3, n4), (n4, n1)))
+        sign = np.sign(np.sum(np.cross(p4 - p3, p2 - p1) * r13, axis=1))
+        total += float(np.sum(omega * sign))
+    return 2.0 * total / (4.0 * math.pi)
