@@ -208,3 +208,20 @@ def test_transport_and_frame_twist_on_casadi_symbols():
     J = ca.Function("J", [ta_s, da_s, tb_s, db_s], [ca.jacobian(tw, ca.vertcat(tb_s, db_s))])
     e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     assert np.all(np.isfinite(np.asarray(J(e1, e2, e1, e2))))
+
+
+def test_writhe_counts_signed_crossings_in_the_planar_limit():
+    """The Gauss integral of a nearly planar curve tends to its signed crossing number
+    (the crossing seen from almost every direction): a plane circle has writhe 0, and an
+    open loop whose strands cross once, one strand lifted by ε·π over the other, has
+    writhe → ∓1 as ε → 0, jumping by 2 when the crossing is switched (ε → −ε)."""
+    from rodopt.discrete.geometry import writhe
+    s = np.linspace(0.0, 2.0 * np.pi, 201)
+    assert abs(writhe(np.column_stack([np.cos(s), np.sin(s), 0.0 * s]))) < 1e-12
+    t = np.linspace(-2.2, 2.2, 401)  # (sin 2t, cos t) crosses itself at t = ±π/2
+
+    def loop(eps):
+        return np.column_stack([np.sin(2 * t), np.cos(t), eps * t])
+    for eps, tol in ((1e-2, 3e-2), (1e-3, 3e-3)):  # the deficit is O(ε): the crossing's edges' solid angle
+        assert writhe(loop(eps)) == pytest.approx(-1.0, abs=tol)
+        assert writhe(loop(-eps)) == pytest.approx(1.0, abs=tol)
