@@ -462,8 +462,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
         planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
         dominates, and 1 otherwise (a 3D point's cost is its Hessian, and a batch's
-        longer predictions cost iterations: 29 against 55 points/s measured on the 45°
-        bend, ``results/sweep-3d.md``).
+        longer predictions cost iterations: 43 against 85 points/s measured on the 45°
+        bend at N = 12 with ``richardson=3``, ``results/sweep-3d.md``).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
         Richardson level), or from the last point.
