@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_bvp
-from sweep_scaling import fmt_range, machine, timed_own, wait_idle  # benchmarks/, the script's folder
+from sweep_scaling import fmt_range, logger, machine, timed_own, wait_idle  # benchmarks/, the script's folder
 
 import rodopt
 from rodopt.references import bend45
@@ -181,12 +181,7 @@ def main() -> None:
     rep = 2 if args.quick else args.repeat
     loads = np.linspace(P_MIN, P_MAX, points)
     info = machine()
-    log = []
-
-    def say(msg):
-        msg = f"{msg}  [load average {os.getloadavg()[0]:.2f}]"
-        print(msg, flush=True)
-        log.append(msg)
+    log, say = logger()
 
     say(f"machine: {info['cpu']}, {info['cores']} cores")
     # --- the reference, checked against an independent cold solve

@@ -161,6 +161,18 @@ def timed_own(fn):
     return wall, max(0.0, ((b1 - b0) / hz - own) / (wall * (os.cpu_count() or 1))), out
 
 
+def logger() -> tuple:
+    """``(log, say)``: ``say(msg)`` prints ``msg`` with the load average and keeps it in
+    ``log`` (the report's log)."""
+    log = []
+
+    def say(msg):
+        msg = f"{msg}  [load average {os.getloadavg()[0]:.2f}]"
+        print(msg, flush=True)
+        log.append(msg)
+    return log, say
+
+
 def timed(fn):
     t = time.perf_counter()
     out = fn()
@@ -194,12 +206,7 @@ def main() -> None:
     rep = 1 if args.quick else args.repeat
     chunks = (1, 10, 100) if args.quick else CHUNKS
     info = machine()
-    log = []
-
-    def say(msg):
-        msg = f"{msg}  [load average {os.getloadavg()[0]:.2f}]"
-        print(msg, flush=True)
-        log.append(msg)
+    log, say = logger()
 
     def idle(what):
         if args.wait_idle > 0:

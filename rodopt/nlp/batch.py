@@ -61,10 +61,6 @@ class BatchNLP:
         self.post = base.post.map(K)
         self.bounds = bounds_dm(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
 
-    def split(self, v: np.ndarray, size: int) -> np.ndarray:
-        """The flat batch vector ``v`` as (K, size): one row per point."""
-        return np.asarray(v, dtype=float).reshape(self.K, size)
-
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """Every point's ``PostValues`` (a list per point of one per level for a stack),
         by one CasADi call; ``x``, ``p``, ``lam_g`` are the flat batch vectors."""
