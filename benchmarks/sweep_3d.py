@@ -68,12 +68,13 @@ TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
 #: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), and
-#: one point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 16
+#: one point per IPOPT call (``batch=1``), 8 (the sweep's default for 3D scenes) or 16
 CANDIDATES = ((16, {"richardson": 2, "batch": 1}), (32, {"richardson": 2, "batch": 1}),
-              (48, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 16}),
-              (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 16}),
-              (16, {"richardson": 3, "batch": 1}), (16, {"richardson": 3, "batch": 16}),
-              (64, {"batch": 1}), (128, {"batch": 1}),
+              (48, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 8}),
+              (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 8}),
+              (12, {"richardson": 3, "batch": 16}),
+              (16, {"richardson": 3, "batch": 1}), (16, {"richardson": 3, "batch": 8}),
+              (64, {"batch": 1}), (128, {"batch": 1}), (128, {"batch": 8}),
               # compiled to C (the on-disk cache; compiled in the untimed pass)
               (12, {"richardson": 3, "batch": 1, "jit": True}), (16, {"richardson": 3, "batch": 1, "jit": True}))
 

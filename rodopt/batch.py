@@ -24,31 +24,20 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from rodopt.nlp.assemble import (
-    FEASIBILITY_TOL,
-    STATIONARITY_RTOL,
-    Timing,
-    assemble,
-    stationarity_many,
-    violation_many,
-)
-from rodopt.nlp.batch import angles_many, level_arrays, positions_many, tangents_many
+from rodopt.nlp.assemble import Timing, assemble
+from rodopt.nlp.batch import level_arrays
 from rodopt.nlp.cache import get_batch
 from rodopt.nlp.guess import start_point, warm_multipliers
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import (
-    Levels,
-    branch_gaps,
     branch_mismatch,
     check_levels,
-    combine,
     extrapolated,
     level_failure,
     level_shapes,
     levels_start,
-    richardson_result,
-    turning_many,
+    planar_levels,
 )
 from rodopt.nlp.status import make as make_status
 from rodopt.nlp.structure import structure_of
@@ -64,6 +53,9 @@ SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.it
 #: default number of points per IPOPT call (the sweep benchmark's knee: 0.36 ms per point
 #: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
 BATCH = 16
+#: the default for 3D (spatial, framed) points, whose cost is their Hessian: a batch's
+#: longer predictions cost iterations, so fewer points per call
+BATCH_3D = 8
 
 
 def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, **options) -> list:
@@ -165,7 +157,8 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     if not (status.success and np.all(np.isfinite(x))):
         lone = [(k, f"the batch of {K}: {status.name}") for k in range(K)]
     elif levels and sts[0].model == "planar":
-        out = _planar_levels(scenes, list(sts), bnlp, x, P, lam, status, ipstats, timings)
+        out = planar_levels(scenes, list(sts), base, x.reshape(K, n), P.reshape(K, -1), lam.reshape(K, m),
+                            level_arrays(bnlp, x, P, lam), status, ipstats, timings)
         lone = [(k, f"in the batch of {K}: " + ("refused by rodopt's checks" if r is None else r.status))
                 for k, r in enumerate(out) if r is None or not r.success]
     else:
@@ -216,38 +209,3 @@ def _levels_result(scene, sts: list, stack, p, x, lam, status, posts: list, ipst
         return level_failure(scene, sts, stack, p, x, lam, make_status("mixed_branches", mismatch, status.ipopt),
                              ipstats, timing, posts)
     return extrapolated(scene, sts, stack, p, x, lam, status, posts, shapes, viol, ipstats, timing)
-
-
-def _planar_levels(scenes: list, sts: list, bnlp, x, P, lam, status, ipstats: dict, timings: list) -> list:
-    """The Richardson Results of a batch of planar points, checked and combined for all K
-    at once (the same tests as ``check_levels``, ``branch_mismatch`` and
-    ``richardson_result``); None for a point a check refuses (it is solved alone)."""
-    stack, K = bnlp.base, bnlp.K
-    n, m, q = bnlp.point_sizes
-    Pk = P.reshape(K, q)
-    arrays = level_arrays(bnlp, x, P, lam)
-    ok = np.ones(K, dtype=bool)
-    viol = np.zeros(K)
-    t, X = [], []
-    for lv, a in zip(stack.levels, arrays):
-        v = violation_many(lv, a.x, a.g)
-        finite = (np.isfinite(a.x).all(axis=1) & np.isfinite(a.bending + a.twist + a.work)
-                  & np.isfinite(a.g).all(axis=1))
-        r, force, roundoff = stationarity_many(lv, a.x, Pk, a.dLdx, a.dLdp)
-        ok &= finite & (v <= FEASIBILITY_TOL) & (r <= STATIONARITY_RTOL * force + roundoff)
-        viol = np.maximum(viol, v)
-        t.append(tangents_many(lv, a.x, Pk))
-        X.append(positions_many(lv, a, t[-1]))
-    energies = [(a.bending, a.twist, a.work) for a in arrays]
-    for gap in branch_gaps(X, [turning_many(tk) for tk in t], energies):  # one branch, as branch_mismatch
-        ok &= gap[0]
-    Xr, dX = combine([Y[:, :: 2**k] for k, Y in enumerate(X)])
-    E = [combine([getattr(a, name) for a in arrays]) for name in ("bending", "twist", "work")]
-    Dr, dD = combine([a.dLdp for a in arrays])
-    theta0 = angles_many(stack.levels[0], arrays[0].x, Pk)
-    out: list = [None] * K
-    for k in np.flatnonzero(ok):
-        c = Levels(Xr[k], dX[k], *((e[k], d[k]) for e, d in E), Dr[k], dD[k])
-        out[k] = richardson_result(scenes[k], sts, stack, Pk[k], x[k * n:(k + 1) * n], lam[k * m:(k + 1) * m],
-                                   status, c, theta0[k], None, None, float(viol[k]), ipstats, timings[k])
-    return out

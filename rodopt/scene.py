@@ -270,20 +270,22 @@ class Clamp:
         if self.torque is not None:
             set_(self, "torque", finite_scalar("Clamp.torque", self.torque))
         set_(self, "position", vector3("Clamp.position", self.position))
-        t = np.array(vector3("Clamp.tangent", self.tangent, unit=True))
-        set_(self, "tangent", tuple(float(v) for v in t))
+        t = vector3("Clamp.tangent", self.tangent, unit=True)
+        set_(self, "tangent", t)
         if self.normal is None:
-            n = perpendicular(t)
-        else:
-            n = np.array(vector3("Clamp.normal", self.normal, unit=True))
-            cos = float(np.dot(n, t))
+            n = tuple(float(v) for v in perpendicular(np.array(t)))
+        else:  # plain floats: a sweep builds a clamp at every point
+            n = vector3("Clamp.normal", self.normal, unit=True)
+            cos = n[0] * t[0] + n[1] * t[1] + n[2] * t[2]
             if abs(cos) > 1e-8:
                 raise ValueError(
                     f"Clamp.normal must be perpendicular to Clamp.tangent; |normal·tangent| = "
                     f"{abs(cos):.3g} (expected < 1e-8)")
-            n = n - cos * t
-            n /= np.linalg.norm(n)
-        set_(self, "normal", tuple(float(v) for v in n))
+            if cos != 0.0:
+                n = tuple(a - cos * b for a, b in zip(n, t))
+                size = math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+                n = tuple(a / size for a in n)
+        set_(self, "normal", n)
         set_(self, "turns", finite_scalar("Clamp.turns", self.turns))
         set_(self, "slide", _slide("Clamp.slide", self.slide))
         set_(self, "force", vector3("Clamp.force", self.force))

@@ -119,7 +119,7 @@ def test_bad_input_is_refused():
         rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, batch=1.5)
 
 
-def test_the_sweep_batches_planar_lines_by_default_and_3d_points_one_at_a_time():
+def test_the_sweep_batches_planar_lines_by_16_and_3d_lines_by_8():
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
     assert planar["batch"].max() == 16 and planar["success"].all()
 
@@ -127,14 +127,18 @@ def test_the_sweep_batches_planar_lines_by_default_and_3d_points_one_at_a_time()
         return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
                             end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
     framed = rodopt.sweep(twisted, {"turns": [0.1, 0.15, 0.2, 0.25, 0.3]}, 10, workers=1, stability=False)
-    assert set(framed["model"]) == {"framed"} and set(framed["batch"]) == {1} and framed["success"].all()
+    # the first two points alone (the secant needs two), the other three in one call
+    assert set(framed["model"]) == {"framed"} and list(framed["batch"]) == [1, 1, 3, 3, 3]
+    assert framed["success"].all()
+    long = rodopt.sweep(twisted, {"turns": np.linspace(0.1, 0.6, 12)}, 10, workers=1, stability=False)
+    assert long["batch"].max() == rodopt.batch.BATCH_3D == 8 and long["success"].all()
 
 
 def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
     """IPOPT solves the batch, but rodopt's own stationarity check refuses one point (made
     to here: its residual is reported huge): that point, and only it, is solved alone."""
-    import rodopt.batch as Bt
-    real = Bt.stationarity_many
+    import rodopt.nlp.richardson as Rich
+    real = Rich.stationarity_many
 
     def refusing_the_third(nlp, x, p, dLdx, dLdp):
         r, force, roundoff = real(nlp, x, p, dLdx, dLdp)
@@ -142,7 +146,7 @@ def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(
             r = r.copy()
             r[2] = 1e9
         return r, force, roundoff
-    monkeypatch.setattr(Bt, "stationarity_many", refusing_the_third)
+    monkeypatch.setattr(Rich, "stationarity_many", refusing_the_third)
     first = rodopt.solve(cantilever(1.0), 16, richardson=3)
     many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3, 1.4)], 16, initial=first, batch=4,
                              richardson=3)

@@ -40,7 +40,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rodopt.atomic import atomic_write_bytes
-from rodopt.batch import BATCH
+from rodopt.batch import BATCH, BATCH_3D
 from rodopt.solve import solve
 from rodopt.validate import integer
 
@@ -461,9 +461,9 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         own, and a point that fails in a batch is solved alone (secant, neighbour,
         default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
         planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
-        dominates, and 1 otherwise (a 3D point's cost is its Hessian, and a batch's
-        longer predictions cost iterations: 43 against 85 points/s measured on the 45°
-        bend at N = 12 with ``richardson=3``, ``results/sweep-3d.md``).
+        dominates, and ``rodopt.batch.BATCH_3D`` (8) otherwise (a 3D point's cost is
+        its Hessian, and a batch's longer predictions cost iterations; measured on the
+        45° bend in ``results/sweep-3d.md``).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
         Richardson level), or from the last point.
@@ -521,7 +521,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         check_picklable("initial", initial, runner.kind)
         point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
         if batch is None:
-            batch = BATCH if model == "planar" else 1
+            batch = BATCH if model == "planar" else BATCH_3D
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},

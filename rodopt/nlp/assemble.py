@@ -116,73 +116,100 @@ def frames_of(scene: Scene, st: Structure, es: EdgeState, X: np.ndarray) -> np.n
 
 
 def orthonormal_frames(t: np.ndarray, d2: np.ndarray) -> np.ndarray:
-    """Frames (N, 3, 3) from unit tangents ``t`` and directors ``d2`` (made
-    perpendicular to ``t`` and unit)."""
-    d2 = d2 - np.sum(d2 * t, axis=1)[:, None] * t
-    d2 = d2 / np.linalg.norm(d2, axis=1)[:, None]
-    return np.stack([t, d2, np.cross(t, d2)], axis=2)
+    """Frames (..., N, 3, 3) from unit tangents ``t`` and directors ``d2`` (..., N, 3),
+    the directors made perpendicular to ``t`` and unit."""
+    d2 = d2 - np.sum(d2 * t, axis=-1)[..., None] * t
+    d2 = d2 / np.linalg.norm(d2, axis=-1)[..., None]
+    return np.stack([t, d2, cross(t, d2)], axis=-1)
 
 
 def planar_frames(t: np.ndarray, scene: Scene) -> np.ndarray:
     """Frames (N, 3, 3) of an untwisted planar rod with in-plane unit tangents ``t``
-    (N, 3): d2 keeps the clamp director's constant angle to the Bishop frame (b2 = +z,
-    b3 = t × z = (t_y, −t_x, 0); t × (t × z) = −z)."""
+    (N, 3) (see ``planar_frames_many``)."""
+    return planar_frames_many(t[None], np.array([planar_director_angle(scene)]))[0]
+
+
+def planar_director_angle(scene: Scene) -> float:
+    """The constant angle of a planar rod's director d2 to the Bishop frame (b2 = +z,
+    b3 = t × z), as its clamp holds it (0 without a clamp), radians."""
     a, b = scene.start, scene.end
     clamp = a if isinstance(a, Clamp) else b if isinstance(b, Clamp) else None
-    ang = 0.0
-    if clamp is not None:
-        n, ct = clamp.director, clamp.tangent
-        # n · (t × z) with t × z = (t_y, −t_x, 0)
-        ang = math.atan2(n[0] * ct[1] - n[1] * ct[0], n[2])
-    c, s = math.cos(ang), math.sin(ang)
-    F = np.zeros((len(t), 3, 3))
-    F[:, :, 0] = t
+    if clamp is None:
+        return 0.0
+    n, ct = clamp.director, clamp.tangent
+    # n · (t × z) with t × z = (t_y, −t_x, 0)
+    return math.atan2(n[0] * ct[1] - n[1] * ct[0], n[2])
+
+
+def planar_frames_many(t: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Frames (K, N, 3, 3) of K untwisted planar rods with in-plane unit tangents ``t``
+    (K, N, 3) whose directors keep the angles ``angle`` (K,) to the Bishop frame (b2 =
+    +z, b3 = t × z = (t_y, −t_x, 0); t × (t × z) = −z)."""
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    F = np.zeros(t.shape + (3,))
+    F[..., 0] = t
     # d2 = c·z + s·(t × z), d3 = c·(t × z) − s·z
-    F[:, 0, 1], F[:, 1, 1], F[:, 2, 1] = s * t[:, 1], -s * t[:, 0], c
-    F[:, 0, 2], F[:, 1, 2], F[:, 2, 2] = c * t[:, 1], -c * t[:, 0], -s
+    F[..., 0, 1], F[..., 1, 1], F[..., 2, 1] = s * t[..., 1], -s * t[..., 0], c
+    F[..., 0, 2], F[..., 1, 2], F[..., 2, 2] = c * t[..., 1], -c * t[..., 0], -s
     return F
 
 
 def reactions_of(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float,
                  spin: Optional[np.ndarray] = None) -> dict:
-    """Force and moment of each support from ``∂L/∂p`` (see ``rodopt.nlp.build``);
-    linear in ``dLdp`` for fixed ``p``.  ``spin``: the rotations of torque clamps (their
-    director enters the NLP as ``n' = cos φ n + sin φ t × n``, so ∂L/∂n' = R(φ) ∂L/∂n and
-    the path of t through n' is taken out of ∂L/∂t)."""
+    """Force and moment of each support (``Reaction``) of one point (see
+    ``reactions_many``)."""
+    many = reactions_many(scene, p[None], dLdp[None], np.array([B]), np.array([L]),
+                          None if spin is None else np.asarray(spin)[None])
+    return {name: Reaction(force=f[0], moment=m[0]) for name, (f, m) in many.items()}
+
+
+def reactions_many(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: np.ndarray, L: np.ndarray,
+                   spin: Optional[np.ndarray] = None) -> dict:
+    """Force and moment of each support of K points of one structure (``scene``: any
+    of them, for the kinds of its supports) from ``∂L/∂p`` (see ``rodopt.nlp.build``):
+    ``{name: (forces (K, 3), moments (K, 3))}`` in the scenes' units; ``p``, ``dLdp``
+    (K, n_p), ``B``, ``L`` (K,).  Linear in ``dLdp`` for fixed ``p``.  ``spin`` (K, 2):
+    the rotations of torque clamps (their director enters the NLP as ``n' = cos φ n +
+    sin φ t × n``, so ∂L/∂n' = R(φ) ∂L/∂n and the path of t through n' is taken out of
+    ∂L/∂t)."""
     ps = param_slices()
+    fs, ms = (B / L**2)[:, None], (B / L)[:, None]
     out = {}
     for k, (tag, name, sup) in enumerate((("s", "start", scene.start), ("e", "end", scene.end))):
         if isinstance(sup, Free):
             continue
-        force = dLdp[ps[f"pos_{tag}"]] * (B / L**2)
-        moment = np.zeros(3)
+        force = dLdp[:, ps[f"pos_{tag}"]] * fs
+        moment = np.zeros_like(force)
         if isinstance(sup, Clamp):
-            t, n = p[ps[f"tan_{tag}"]], p[ps[f"nor_{tag}"]]
-            gt, gn = dLdp[ps[f"tan_{tag}"]], dLdp[ps[f"nor_{tag}"]]
+            t, n = p[:, ps[f"tan_{tag}"]], p[:, ps[f"nor_{tag}"]]
+            gt, gn = dLdp[:, ps[f"tan_{tag}"]], dLdp[:, ps[f"nor_{tag}"]]
             if sup.torque is not None and spin is not None:
-                c, s = math.cos(spin[k]), math.sin(spin[k])
-                gn = c * gn + s * cross3(t, gn) + (1.0 - c) * (t @ gn) * t  # R(φ) ∂L/∂n
-                n = c * n + s * cross3(t, n)
-                gt = gt - s * cross3(p[ps[f"nor_{tag}"]], gn)
-            m = cross3(t, gt) + cross3(n, gn)
+                c, s = np.cos(spin[:, k])[:, None], np.sin(spin[:, k])[:, None]
+                gn = c * gn + s * cross(t, gn) + (1.0 - c) * np.sum(t * gn, axis=1)[:, None] * t  # R(φ) ∂L/∂n
+                gt = gt - s * cross(n, gn)
+                n = c * n + s * cross(t, n)
+            m = cross(t, gt) + cross(n, gn)
             if sup.torque is not None:
                 # the dead axial torque is a load, not a reaction (as a dead force along a
                 # slide is): the support's own moment is what holds the tangent
-                m = m - p[ps[f"torque_{tag}"]][0] * t
-            m[2] += dLdp[ps[f"angle_{tag}"]][0]  # planar clamp angle: rotation about +z
-            moment = m * (B / L)
-        out[name] = Reaction(force=force, moment=moment)
+                m = m - p[:, ps[f"torque_{tag}"]] * t
+            m[:, 2] += dLdp[:, ps[f"angle_{tag}"]][:, 0]  # planar clamp angle: rotation about +z
+            moment = m * ms
+        out[name] = (force, moment)
     if not isinstance(scene, Ring) and scene.supports:  # interior supports: ∂L/∂(their point)
         base = FIXED_SIZE + 3 * len(scene.point_loads)
         for k in range(len(scene.supports)):
-            f = dLdp[base + 6 * k: base + 6 * k + 3] * (B / L**2)
-            out[f"support{k + 1}"] = Reaction(force=f, moment=np.zeros(3))
+            f = dLdp[:, base + 6 * k: base + 6 * k + 3] * fs
+            out[f"support{k + 1}"] = (f, np.zeros_like(f))
     return out
 
 
-def cross3(a, b) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~50 µs of overhead per call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product along the last axis (``np.cross`` costs ~20 µs of overhead per call,
+    this ~6 µs)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def iterations(ipstats: dict) -> int:

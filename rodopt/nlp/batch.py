@@ -26,6 +26,13 @@ from .ipopt import bounds_dm, solver_options
 from .parameters import param_slices
 from .stack import split_levels
 
+#: the largest batch (variables, K × the point's) whose graph is expanded to CasADi's
+#: scalar SX form: evaluated in the SX virtual machine, the batch's gradient and Hessian
+#: cost about half and a quarter of the MX map's (the 16-point N = 16/32/64 cantilever: IPOPT
+#: call 6.6 → 4.8 ms), for ≈ 0.14 s more build once per sweep worker; larger batches keep
+#: the MX map (their expansion would cost more than it saves)
+EXPAND_LIMIT = 20_000
+
 
 class BatchNLP:
     """K copies of one point's NLP ``base`` in one NLP (block-diagonal derivatives).
@@ -55,10 +62,11 @@ class BatchNLP:
         X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
         f, g = point.map(K)(ca.reshape(X, n, K), ca.reshape(P, q, K))
         self.n_var, self.n_con = n * K, m * K
+        self.expanded = n * K <= EXPAND_LIMIT
         self.solver = ca.nlpsol("rodopt_batch", "ipopt",
                                 {"x": X, "p": P, "f": ca.sum2(f), "g": ca.reshape(g, m * K, 1)},
-                                solver_options(ipopt))
-        self.post = base.post.map(K)
+                                {**solver_options(ipopt), "expand": self.expanded})
+        self.post = (base.post.expand() if self.expanded else base.post).map(K)
         self.bounds = bounds_dm(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
@@ -93,7 +101,14 @@ def level_arrays(bnlp: BatchNLP, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray
     K = bnlp.K
     X = x.reshape(K, n)
     out = np.asarray(bnlp.post(X.T, p.reshape(K, q).T, lam_g.reshape(K, m).T))
-    base = bnlp.base
+    return arrays_of(bnlp.base, X, out)
+
+
+def arrays_of(base, X: np.ndarray, out: np.ndarray) -> list:
+    """Every level's ``LevelArrays`` of K points of ``base`` (a ``RodNLP`` or a
+    ``StackedNLP``, symbolic or compiled): ``X`` (K, n) their variables, ``out`` (rows,
+    K) their ``post`` outputs, one column per point."""
+    K, n = X.shape
     levels = getattr(base, "levels", None) or [base]
     xsl = getattr(base, "x_slices", None) or [slice(0, n)]
     arrays, row = [], 0

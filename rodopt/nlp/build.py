@@ -31,7 +31,7 @@ from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
 from .end_loads import ROTATION_BOUND, end_load_parameters, end_load_work, ghost_frame, lifted_rotation_vector
-from .ipopt import bounds_dm, solver_options
+from .ipopt import bounds_dm, expand_solver, solver_options
 from .parameters import (
     END_LOAD_SIZE,
     FIXED_SIZE,
@@ -602,6 +602,7 @@ class RodNLP:
         self.g = ca.vertcat(*rows.g) if rows.g else S(0, 1)
         self.lbg, self.ubg = np.array(rows.lb, dtype=float), np.array(rows.ub, dtype=float)
         self.n_var, self.n_con = self.x.numel(), self.g.numel()
+        self.ipopt, self.graph = ipopt, graph
         if ipopt is not None:
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g},
                                     solver_options(ipopt))
@@ -632,6 +633,11 @@ class RodNLP:
         """``(x, p, lam_g)`` → everything a Result needs, flat (split by ``post_values``);
         built on first use (the levels of a StackedNLP use the stack's own)."""
         return ca.Function("post", [self.x, self.p, self.lam_g], [self.post_flat])
+
+    def expand(self) -> bool:
+        """Rebuild the solver and ``post`` on the SX graph (``rodopt.nlp.ipopt.EXPAND_AFTER``:
+        the cache does it for an NLP that is reused); False if not done."""
+        return self.ipopt is not None and self.graph == "mx" and expand_solver(self, "rodopt")
 
     @cached_property
     def hessian_function(self) -> ca.Function:

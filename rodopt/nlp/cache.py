@@ -8,10 +8,13 @@ from typing import Callable
 from .batch import BatchNLP
 from .build import RodNLP
 from .compiled import compiled_nlp
+from .ipopt import EXPAND_AFTER
 from .stack import StackedNLP
 from .structure import Structure
 
 _CACHE: "OrderedDict[tuple, object]" = OrderedDict()
+#: how often each cached NLP was reused (``rodopt.nlp.ipopt.EXPAND_AFTER``)
+_HITS: dict = {}
 #: how many built NLPs are kept (least recently used dropped first)
 CACHE_SIZE = 16
 
@@ -21,10 +24,15 @@ def cached(key, build: Callable[[], object]) -> tuple[object, bool]:
     already there."""
     if key in _CACHE:
         _CACHE.move_to_end(key)
-        return _CACHE[key], True
+        obj = _CACHE[key]
+        _HITS[key] = hits = _HITS.get(key, 0) + 1
+        if hits == EXPAND_AFTER and hasattr(obj, "expand"):  # reused: worth the SX graph
+            obj.expand()
+        return obj, True
     obj = _CACHE[key] = build()
+    _HITS[key] = 0
     while len(_CACHE) > CACHE_SIZE:
-        _CACHE.popitem(last=False)
+        _HITS.pop(_CACHE.popitem(last=False)[0], None)
     return obj, False
 
 
@@ -56,3 +64,4 @@ def get_batch(structures: list, K: int, ipopt: dict) -> tuple:
 def clear_cache() -> None:
     """Forget all built NLPs."""
     _CACHE.clear()
+    _HITS.clear()

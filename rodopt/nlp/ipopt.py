@@ -38,6 +38,32 @@ CONTACT_WARM_START = {"mu_init": 1e-8, "bound_push": 1e-10, "bound_frac": 1e-10,
 T = TypeVar("T")
 
 
+#: an NLP (``RodNLP``, ``StackedNLP``) solved more than this many times in a process is
+#: rebuilt on CasADi's scalar SX graph (``expand_solver``): its derivatives then run in
+#: the SX virtual machine, which halves a warm 3D solve (the 45° bend, N = 12/24/48: IPOPT
+#: call 12.8 → 5.7 ms) for ≈ 0.1 s of build, paid only by runs that reuse the NLP
+EXPAND_AFTER = 2
+#: the largest NLP (variables) that is expanded: bigger graphs cost more to expand than
+#: a run of solves would save, and their SX form takes much more memory
+EXPAND_LIMIT = 20_000
+
+
+def expand_solver(nlp, name: str) -> bool:
+    """Rebuild ``nlp.solver`` (IPOPT options ``nlp.ipopt``) and ``nlp.post`` from the
+    same symbols, expanded to SX (see ``EXPAND_AFTER``); False if ``nlp`` is too large
+    or its graph does not expand (it is then left as it was)."""
+    if nlp.n_var > EXPAND_LIMIT:
+        return False
+    try:
+        solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g},
+                           {**solver_options(nlp.ipopt), "expand": True})
+        post = nlp.post.expand()
+    except RuntimeError:  # an MX operation without an SX form: keep the MX graph
+        return False
+    nlp.solver, nlp.post = solver, post
+    return True
+
+
 def solver_options(ipopt: dict) -> dict:
     """The ``nlpsol`` options for IPOPT options ``ipopt`` (without the ``ipopt.`` prefix)."""
     return {"ipopt": dict(ipopt), **NLPSOL_OPTIONS}

@@ -45,7 +45,10 @@ def param_slices() -> dict[str, slice]:
 
 def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
     """The fixed block in ``PARAM_ORDER``."""
-    return np.concatenate([np.asarray(p[name], dtype=float).reshape(-1) for name in PARAM_ORDER])
+    out = np.empty(FIXED_SIZE)
+    for name in PARAM_ORDER:
+        out[_SLICES[name]] = p[name]
+    return out
 
 
 def point_size(st: Structure) -> int:
@@ -158,32 +161,33 @@ def scaled_parameters(scene: Scene, B: float) -> dict[str, np.ndarray]:
     """Nondimensional numbers of ``scene`` (lengths / L, forces · L²/B, ...) for the
     stiffness scale ``B``.
 
-    Returns a dict of 3-vectors and scalars; unused entries are zero.
+    Returns a dict of 3-vectors and scalars (sequences and floats); unused entries are
+    zero.
     """
     L = scene.rod.length
     fs, ms, qs = L * L / B, L / B, L * L * L / B
-    z3 = np.zeros(3)
-    p: dict[str, np.ndarray] = {"twist_ratio": np.array([scene.rod.twisting / B]),
-                                "bend_ratio": np.array([scene.rod.B3 / B])}
+    z3 = (0.0, 0.0, 0.0)  # plain floats and tuples: this runs at every point of a sweep
+    p: dict = {"twist_ratio": scene.rod.twisting / B, "bend_ratio": scene.rod.B3 / B}
     for tag, s in (("s", scene.start), ("e", scene.end)):
-        pos = z3 if isinstance(s, Free) else np.asarray(s.position) / L
-        p[f"pos_{tag}"] = pos
-        p[f"slide_{tag}"] = z3 if isinstance(s, Free) or s.slide is None else np.asarray(s.slide)
-        p[f"force_{tag}"] = np.asarray(s.force) * fs
+        p[f"pos_{tag}"] = z3 if isinstance(s, Free) else tuple(c / L for c in s.position)
+        p[f"slide_{tag}"] = z3 if isinstance(s, Free) or s.slide is None else s.slide
+        p[f"force_{tag}"] = tuple(c * fs for c in s.force)
         if isinstance(s, Clamp):
-            t = np.asarray(s.tangent)
+            t = s.tangent
             p[f"tan_{tag}"], p[f"nor_{tag}"] = t, s.director
-            p[f"angle_{tag}"] = np.array([math.atan2(t[1], t[0])])
+            p[f"angle_{tag}"] = math.atan2(t[1], t[0])
         else:
             p[f"tan_{tag}"], p[f"nor_{tag}"] = z3, z3
-            p[f"angle_{tag}"] = np.zeros(1)
-    p["moment_e"] = np.array([scene.end.planar_moment * ms if isinstance(scene.end, Free) else 0.0])
-    for tag, s in (("s", scene.start), ("e", scene.end)):
-        p[f"torque_{tag}"] = np.array([s.torque * ms if isinstance(s, Clamp) and s.torque is not None else 0.0])
-    q = sum((np.asarray(load.force_per_length) for load in scene.uniform_loads), z3)
-    p["load"] = np.asarray(q) * qs
+            p[f"angle_{tag}"] = 0.0
+        p[f"torque_{tag}"] = s.torque * ms if isinstance(s, Clamp) and s.torque is not None else 0.0
+    p["moment_e"] = scene.end.planar_moment * ms if isinstance(scene.end, Free) else 0.0
+    q = [0.0, 0.0, 0.0]
+    for load in scene.uniform_loads:
+        for i, c in enumerate(load.force_per_length):
+            q[i] += c
+    p["load"] = tuple(c * qs for c in q)
     p["gauge"] = z3
-    p["radius"] = np.array([(scene.rod.radius or 0.0) / L])
+    p["radius"] = (scene.rod.radius or 0.0) / L
     return p
 
 

@@ -32,9 +32,11 @@ from typing import NamedTuple, Optional
 import numpy as np
 
 from rodopt.discrete.geometry import frame_twists
-from rodopt.result import Result, Solution, Stability, Verdict
+from rodopt.result import Reaction, Result, Solution, Stability, Verdict
 
 from .assemble import (
+    FEASIBILITY_TOL,
+    STATIONARITY_RTOL,
     Timing,
     analyse_solution,
     assemble,
@@ -42,9 +44,13 @@ from .assemble import (
     level_shape,
     make_stats,
     orthonormal_frames,
-    planar_frames,
-    reactions_of,
+    planar_director_angle,
+    planar_frames_many,
+    reactions_many,
+    stationarity_many,
+    violation_many,
 )
+from .batch import angles_many, arrays_of, positions_many, tangents_many
 from .cache import get_stacked
 from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
 from .ipopt import guarded_build, run_solver
@@ -203,16 +209,28 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     stack, reused = guarded_build(lambda: get_stacked(sts, ipopt, jit))
     build = 0.0 if reused else time.perf_counter() - t0
 
-    def attempt(x0):
+    def run(x0):
         t1 = time.perf_counter()
         x, lam, ipstats, status = run_solver(stack, x0, p)
-        spent = time.perf_counter() - t1
+        return x, lam, ipstats, time.perf_counter() - t1, status
+
+    def checked(x, lam, ipstats, spent, status):
         posts = stack.post_values(x, p, lam) if np.all(np.isfinite(x)) else [None] * len(sts)
         return (x, lam, ipstats, spent, *check_levels(stack, x, p, lam, status, posts))
 
     x0, warm = levels_start(stack, sts, initial, scene)
-    x, lam, ipstats, spent, status, posts, viol = attempt(x0)
+    solved = run(x0)
+    x, lam, ipstats, spent, status = solved
     timing = Timing(build, spent, reused, warm)
+    if sts[0].model == "planar" and status.success and np.all(np.isfinite(x)):
+        # the common case, vectorised (as a batch of one): checked and combined from one
+        # post call; a point it refuses takes the path below, which says why and retries
+        out = np.asarray(stack.post(x, p, lam)).reshape(-1, 1)
+        res = planar_levels([scene], sts, stack, x[None], p[None], lam[None], arrays_of(stack, x[None], out),
+                            status, ipstats, [timing])[0]
+        if res is not None:
+            return res
+    x, lam, ipstats, spent, status, posts, viol = checked(*solved)
     if not status.success:
         return level_failure(scene, sts, stack, p, x, lam, status, ipstats, timing, posts)
     shapes = level_shapes(scene, sts, stack, p, x, posts)
@@ -220,7 +238,7 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     retried = False
     if mismatch is not None:  # follow the N level's branch through the finer levels
         retried = True
-        x2, lam2, ip2, spent2, status2, posts2, viol2 = attempt(_starts(scene, sts, stack, None, shapes[0]))
+        x2, lam2, ip2, spent2, status2, posts2, viol2 = checked(*run(_starts(scene, sts, stack, None, shapes[0])))
         timing = Timing(build, spent + spent2, reused, warm)
         if status2.success:
             x, lam, ipstats, posts, viol = x2, lam2, ip2, posts2, viol2
@@ -274,47 +292,119 @@ def richardson_result(scene, sts: list, stack, p: np.ndarray, x: np.ndarray, lam
                       c: Levels, theta0: Optional[np.ndarray], d2: Optional[np.ndarray],
                       spin: Optional[np.ndarray], viol: float, ipstats: dict, timing: Timing,
                       retried: bool = False) -> Result:
-    """The ``Result`` of the combined levels ``c`` (``theta0``: the N level's planar
-    angles, ``d2`` its directors (N, 3) or None, ``spin`` its torque clamps' rotations);
-    ``not_asymptotic`` if an elastic energy extrapolates below zero, ``invalid_number``
-    if anything extrapolated is not finite."""
+    """The ``Result`` of the combined levels ``c`` of one point (``theta0``: the N
+    level's planar angles, ``d2`` its directors (N, 3) or None, ``spin`` its torque
+    clamps' rotations); see ``richardson_results``."""
+    def one(v):
+        return None if v is None else np.asarray(v)[None]
+    c1 = Levels(*(tuple(one(u) for u in f) if isinstance(f, tuple) else one(f) for f in c))
+    return richardson_results([scene], sts, stack, one(p), one(x), one(lam), status, c1, one(theta0), one(d2),
+                              one(spin), np.array([viol]), ipstats, [timing], retried)[0]
+
+
+def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndarray, lam: np.ndarray, status,
+                       c: Levels, theta0: Optional[np.ndarray], d2: Optional[np.ndarray],
+                       spin: Optional[np.ndarray], viol: np.ndarray, ipstats: dict, timings: list,
+                       retried: bool = False) -> list:
+    """The ``Result`` of each of K points of the levels ``sts`` from their combined
+    levels ``c`` (every field with a leading axis K), computed for all K at once: ``p``
+    (K, n_p), ``x`` (K, n), ``lam`` (K, m) the stacked NLP points, ``theta0`` (K, N) the
+    N levels' planar angles (or None), ``d2`` (K, N, 3) their directors (or None),
+    ``spin`` (K, 2) their torque clamps' rotations (or None), ``viol`` (K,) the largest
+    constraint violations, ``timings`` one ``Timing`` per point.  A point is
+    ``not_asymptotic`` if an elastic energy extrapolates below zero and
+    ``invalid_number`` if anything extrapolated is not finite."""
     levels = [st.N for st in sts]
-    L, B = scene.rod.length, bending_scale(scene, sts[0].model)
+    model = sts[0].model
+    L = np.array([sc.rod.length for sc in scenes])
+    B = np.array([bending_scale(sc, model) for sc in scenes])
     scale = B / L
-    (Ebr, _), (Etr, _), (Wr, dW) = c.bending, c.twist, c.work
-    Er, dE = (Ebr + Etr - Wr) * scale, (c.bending[1] + c.twist[1] - dW) * scale
+    (Ebr, dEb), (Etr, dEt), (Wr, dW) = c.bending, c.twist, c.work
+    Er, dE = (Ebr + Etr - Wr) * scale, (dEb + dEt - dW) * scale
     Ebr, Etr = Ebr * scale, Etr * scale
-    if min(Ebr, Etr) < -1e-9 * scale * max(1.0, abs(Er) / scale):
-        # elastic energies are ≥ 0: an extrapolation below zero is outside the asymptotic range
-        return level_failure(scene, sts, stack, p, x, lam,
-                             make_status("not_asymptotic", f"extrapolated bending {Ebr:.3g}, twist {Etr:.3g}",
-                                         status.ipopt), ipstats, timing)
-    Xr = c.X * L
-    reactions = reactions_of(scene, p, c.dLdp, B, L, spin)
-    corr = reactions_of(scene, p, c.ddLdp, B, L, spin)
-    rerr = {name: float(max(np.max(np.abs(r.force)), np.max(np.abs(r.moment)))) for name, r in corr.items()}
-    t = np.diff(Xr, axis=0)
-    t /= np.linalg.norm(t, axis=1)[:, None]
-    frames = planar_frames(t, scene) if sts[0].model == "planar" else orthonormal_frames(t, d2)
-    finite = (np.all(np.isfinite(Xr)) and np.all(np.isfinite(frames)) and np.isfinite(Er)
-              and all(np.all(np.isfinite(r.force)) and np.all(np.isfinite(r.moment)) for r in reactions.values()))
-    if not finite:  # e.g. a zero mode (a slide no load pushes along) let the levels drift apart
-        return level_failure(scene, sts, stack, p, x, lam,
-                             make_status("invalid_number", "the extrapolated nodes, frames or reactions are "
-                                         "not finite", status.ipopt), ipstats, timing)
-    extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE)),
-                            "position_error_estimate": float(np.max(np.linalg.norm(c.dX, axis=-1))) * L,
-                            "reaction_error_estimate": rerr, "branch_retry": retried}}
-    stats = make_stats(sts[0], stack, status, ipstats, timing, viol, extra)
-    theta = theta0
-    if theta is not None:  # the base level's continuous angles, moved to the new tangents
-        d = np.arctan2(t[:, 1], t[:, 0]) - theta
-        theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
-    sols = [Solution(st, x[xs], p, lam[gs], lv, scene)
-            for st, lv, xs, gs in zip(sts, stack.levels, stack.x_slices, stack.g_slices)]
-    return Result(success=True, status=status.name,
-                  message=status.message + f" (Richardson over N = {levels})",
-                  positions=Xr, frames=frames, energy=float(Er), bending_energy=float(Ebr),
-                  twist_energy=float(Etr), reactions=reactions, stats=stats, scene=scene,
-                  N=sts[0].N, tangent_angles=theta, solution=sols[0], levels=tuple(sols),
-                  analyse=_level_stability(sols))
+    # elastic energies are ≥ 0: an extrapolation below zero is outside the asymptotic range
+    negative = np.minimum(Ebr, Etr) < -1e-9 * scale * np.maximum(1.0, np.abs(Er) / scale)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        Xr = c.X * L[:, None, None]
+        reactions = reactions_many(scenes[0], p, c.dLdp, B, L, spin)
+        corr = reactions_many(scenes[0], p, c.ddLdp, B, L, spin)
+        t = np.diff(Xr, axis=1)
+        t /= np.linalg.norm(t, axis=2)[:, :, None]
+        frames = (planar_frames_many(t, np.array([planar_director_angle(sc) for sc in scenes]))
+                  if model == "planar" else orthonormal_frames(t, d2))
+        finite = np.isfinite(Xr).all(axis=(1, 2)) & np.isfinite(frames).all(axis=(1, 2, 3)) & np.isfinite(Er)
+        for f, m in reactions.values():
+            finite &= np.isfinite(f).all(axis=1) & np.isfinite(m).all(axis=1)
+        rerr = {name: np.maximum(np.abs(f).max(axis=1), np.abs(m).max(axis=1)) for name, (f, m) in corr.items()}
+        perr = np.max(np.linalg.norm(c.dX, axis=2), axis=1) * L
+        theta = theta0
+        if theta is not None:  # the base levels' continuous angles, moved to the new tangents
+            d = np.arctan2(t[:, :, 1], t[:, :, 0]) - theta
+            theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
+    out = []
+    for k, scene in enumerate(scenes):
+        if negative[k] or not finite[k]:
+            # not finite: e.g. a zero mode (a slide no load pushes along) let the levels drift apart
+            why = (make_status("not_asymptotic", f"extrapolated bending {Ebr[k]:.3g}, twist {Etr[k]:.3g}",
+                               status.ipopt) if negative[k] else
+                   make_status("invalid_number", "the extrapolated nodes, frames or reactions are not finite",
+                               status.ipopt))
+            out.append(level_failure(scene, sts, stack, p[k], x[k], lam[k], why, ipstats, timings[k]))
+            continue
+        extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE[k])),
+                                "position_error_estimate": float(perr[k]),
+                                "reaction_error_estimate": {name: float(r[k]) for name, r in rerr.items()},
+                                "branch_retry": retried}}
+        stats = make_stats(sts[0], stack, status, ipstats, timings[k], float(viol[k]), extra)
+        sols = [Solution(st, x[k, xs], p[k], lam[k, gs], lv, scene)
+                for st, lv, xs, gs in zip(sts, stack.levels, stack.x_slices, stack.g_slices)]
+        out.append(Result(success=True, status=status.name,
+                          message=status.message + f" (Richardson over N = {levels})",
+                          positions=Xr[k], frames=frames[k], energy=float(Er[k]), bending_energy=float(Ebr[k]),
+                          twist_energy=float(Etr[k]),
+                          reactions={name: Reaction(force=f[k], moment=m[k]) for name, (f, m) in reactions.items()},
+                          stats=stats, scene=scene, N=sts[0].N,
+                          tangent_angles=None if theta is None else theta[k], solution=sols[0], levels=tuple(sols),
+                          analyse=_level_stability(sols)))
+    return out
+
+
+def planar_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, arrays: list,
+                  status, ipstats: dict, timings: list) -> list:
+    """The Richardson Results of K planar points of the levels ``sts`` (``stack``: their
+    ``StackedNLP``), checked and combined for all K at once: the same tests as
+    ``check_levels`` (finite, feasible, stationary in rodopt's scaling) and
+    ``branch_mismatch`` (one branch), then ``richardson_results``.  ``x`` (K, n), ``p``
+    (K, n_p), ``lam`` (K, m) the stacked NLP points, ``arrays`` their ``LevelArrays``
+    (``rodopt.nlp.batch.arrays_of``).  None for a point a check refuses: the caller says
+    why (``check_levels``) or solves it alone."""
+    K = len(scenes)
+    ok = np.ones(K, dtype=bool)
+    viol = np.zeros(K)
+    t, X = [], []
+    for lv, a in zip(stack.levels, arrays):
+        v = violation_many(lv, a.x, a.g)
+        finite = (np.isfinite(a.x).all(axis=1) & np.isfinite(a.bending + a.twist + a.work)
+                  & np.isfinite(a.g).all(axis=1))
+        r, force, roundoff = stationarity_many(lv, a.x, p, a.dLdx, a.dLdp)
+        ok &= finite & (v <= FEASIBILITY_TOL) & (r <= STATIONARITY_RTOL * force + roundoff)
+        viol = np.maximum(viol, v)
+        t.append(tangents_many(lv, a.x, p))
+        X.append(positions_many(lv, a, t[-1]))
+    energies = [(a.bending, a.twist, a.work) for a in arrays]
+    for gap in branch_gaps(X, [turning_many(tk) for tk in t], energies):  # one branch, as branch_mismatch
+        ok &= gap[0]
+    out: list = [None] * K
+    ok = np.flatnonzero(ok)
+    if not len(ok):
+        return out
+    Xr, dX = combine([Y[ok, :: 2**k] for k, Y in enumerate(X)])
+    E = [combine([getattr(a, name)[ok] for a in arrays]) for name in ("bending", "twist", "work")]
+    Dr, dD = combine([a.dLdp[ok] for a in arrays])
+    theta0 = angles_many(stack.levels[0], arrays[0].x[ok], p[ok])
+    done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status,
+                              Levels(Xr, dX, *E, Dr, dD), theta0, None, None, viol[ok], ipstats,
+                              [timings[k] for k in ok])
+    for k, res in zip(ok, done):
+        out[k] = res
+    return out

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 
 from .build import PostValues, RodNLP
-from .ipopt import bounds_dm, solver_options
+from .ipopt import bounds_dm, expand_solver, solver_options
 from .parameters import natural_size, shared_size
 
 
@@ -71,9 +71,15 @@ class StackedNLP:
         self.lam_g = lam = ca.vertcat(*[lv.lam_g for lv in self.levels])
         self.f = f = sum(lv.f for lv in self.levels)
         self.g = g = ca.vertcat(*[lv.g for lv in self.levels])
+        self.ipopt = ipopt
         self.solver = ca.nlpsol("rodopt_stack", "ipopt", {"x": x, "p": p, "f": f, "g": g},
                                 solver_options(ipopt))
         self.post = ca.Function("post", [x, p, lam], [ca.vertcat(*[lv.post_flat for lv in self.levels])])
+
+    def expand(self) -> bool:
+        """Rebuild the solver and ``post`` on the SX graph (``rodopt.nlp.ipopt.EXPAND_AFTER``:
+        the cache does it for an NLP that is reused); False if not done."""
+        return expand_solver(self, "rodopt_stack")
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """``PostValues`` of every level, by one CasADi call."""

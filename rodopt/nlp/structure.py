@@ -20,8 +20,9 @@ steel wire and for a unit rod.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from functools import lru_cache
+import operator
+from dataclasses import dataclass, fields, replace
+from functools import cached_property, lru_cache
 from typing import Literal, Optional, get_args
 
 import numpy as np
@@ -132,7 +133,7 @@ def classify(scene: Scene) -> str:
         vectors.append(k.position)
         if k.slide is not None:
             vectors.append(k.slide)
-    planar = all(_in_plane(np.asarray(v)) for v in vectors) and all(map(_planar_obstacle, scene.obstacles))
+    planar = all(_in_plane(v) for v in vectors) and all(map(_planar_obstacle, scene.obstacles))
     if scene.self_contact:
         planar = False  # a rod that touches itself in the plane crosses itself: contact is 3D
     clamps = [s for s in (scene.start, scene.end) if isinstance(s, Clamp)]
@@ -201,6 +202,22 @@ class Structure:
     self_contact: bool = False  # node positions as variables for self-contact rows
     self_pairs: tuple = ()  # node pairs (i, j) held ≥ 2a apart (self-contact candidates)
 
+    @cached_property
+    def _key(self) -> tuple:
+        return _fields_of(self)
+
+    def __eq__(self, other) -> bool:
+        # a sweep compares structures several times per point: identity first, then one
+        # tuple comparison of the fields, computed once per structure (it is frozen)
+        if self is other:
+            return True
+        if other.__class__ is not Structure:
+            return NotImplemented
+        return self._key == other._key
+
+    def __hash__(self) -> int:
+        return hash(self._key)
+
     def refined(self, factor: int) -> "Structure":
         """The same structure with every span's edges multiplied by ``factor`` (the
         Richardson levels: the coarse nodes are nodes of the fine mesh); memoised, as a
@@ -246,6 +263,10 @@ class Structure:
         a, b = self.fixed_edges
         both_fixed = self.start != "free" and self.end != "free"
         return max(2, 1 + int(a) + int(b) + int(both_fixed), len(self.spans))
+
+
+#: the fields of a Structure as one tuple (its identity; ``Structure._key``)
+_fields_of = operator.attrgetter(*(f.name for f in fields(Structure)))
 
 
 @lru_cache(maxsize=64)
