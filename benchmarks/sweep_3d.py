@@ -67,16 +67,23 @@ TARGET = 1e-6
 TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
-#: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), and
-#: one point per IPOPT call (``batch=1``), 8 (the sweep's default for 3D scenes) or 16
+#: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), one
+#: point per IPOPT call (``batch=1``), 8 (the sweep's default for 3D scenes) or 16, and
+#: IPOPT's ``tol`` (default 1e-10) loosened as solve_bvp's is, where the target allows
+#: (rodopt's own feasibility and stationarity checks are unchanged)
 CANDIDATES = ((16, {"richardson": 2, "batch": 1}), (32, {"richardson": 2, "batch": 1}),
               (48, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 8}),
               (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 8}),
               (12, {"richardson": 3, "batch": 16}),
+              (12, {"richardson": 3, "batch": 1, "tol": 1e-7}), (12, {"richardson": 3, "batch": 8, "tol": 1e-7}),
+              (12, {"richardson": 3, "batch": 1, "tol": 1e-8}),
               (16, {"richardson": 3, "batch": 1}), (16, {"richardson": 3, "batch": 8}),
+              (16, {"richardson": 3, "batch": 1, "tol": 1e-7}),
               (64, {"batch": 1}), (128, {"batch": 1}), (128, {"batch": 8}),
               # compiled to C (the on-disk cache; compiled in the untimed pass)
-              (12, {"richardson": 3, "batch": 1, "jit": True}), (16, {"richardson": 3, "batch": 1, "jit": True}))
+              (12, {"richardson": 3, "batch": 1, "jit": True}), (16, {"richardson": 3, "batch": 1, "jit": True}),
+              (12, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}),
+              (16, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}))
 
 
 def bend(P: float) -> rodopt.Scene:
@@ -89,7 +96,8 @@ def bend(P: float) -> rodopt.Scene:
 def label(N: int, opts: dict) -> str:
     r = opts.get("richardson")
     text = f"N = {N}" + (f", Richardson {'N, 2N' if r == 2 else 'N, 2N, 4N'}" if r else "")
-    return text + f", batch {opts.get('batch', 'default')}" + (", jit" if opts.get("jit") else "")
+    return (text + f", batch {opts.get('batch', 'default')}" + (", jit" if opts.get("jit") else "")
+            + (f", tol {opts['tol']:g}" if "tol" in opts else ""))
 
 
 # ----------------------------------------------------------------------- solve_bvp peer

@@ -44,6 +44,10 @@ TARGET = 1e-6
 #: whose tip error meets TARGET on every 10th α (as solve_bvp's tolerance is chosen)
 N_LADDER, RICHARDSON = (12, 14, 16, 18, 20, 24), 3
 N = 20
+#: IPOPT's tolerance: the loosest of this ladder whose sweep still meets TARGET at N (as
+#: solve_bvp's ``tol`` is chosen from ``BVP_TOLS``); rodopt's own checks stay as they are
+IPOPT_TOLS = (1e-6, 1e-7, 1e-8, 1e-10)
+TOL = 1e-10
 BVP_TOLS = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 CHUNKS = (1, 2, 5, 10, 25, 50, 125, 250)
 #: the throughput with stability verdicts is measured on the first this many points
@@ -180,7 +184,7 @@ def timed(fn):
 
 
 def run_sweep(**kw):
-    return rodopt.sweep(cantilever, {"alpha": ALPHAS}, N, richardson=RICHARDSON, stability=False, **kw)
+    return rodopt.sweep(cantilever, {"alpha": ALPHAS}, N, richardson=RICHARDSON, stability=False, tol=TOL, **kw)
 
 
 def task_overhead(df, wall: float, workers: int) -> float:
@@ -214,7 +218,7 @@ def main() -> None:
 
     ref = reference_tips(ALPHAS)
     # --- accuracy of the discretisation and of the peer, each the cheapest that meets TARGET
-    global N
+    global N, TOL
     sub = slice(None, None, 10)
     for n in N_LADDER:
         d = rodopt.sweep(cantilever, {"alpha": ALPHAS[sub]}, n, richardson=RICHARDSON, stability=False, workers=1)
@@ -223,10 +227,14 @@ def main() -> None:
         N = n
         if e <= TARGET:
             break
-    df = run_sweep(workers=1)
-    err_rodopt = float(np.max(np.linalg.norm(df[["tip_x", "tip_y"]].to_numpy() - ref, axis=1)))
-    say(f"rodopt N={N} richardson={RICHARDSON}: max tip error over the 1000 alphas {err_rodopt:.2e}, "
-        f"{int(df.success.sum())} converged, mean iterations {df.iterations.mean():.2f}")
+    for tol in IPOPT_TOLS:
+        TOL = tol
+        df = run_sweep(workers=1)
+        err_rodopt = float(np.max(np.linalg.norm(df[["tip_x", "tip_y"]].to_numpy() - ref, axis=1)))
+        say(f"rodopt N={N} richardson={RICHARDSON} tol={tol:g}: max tip error over the 1000 alphas "
+            f"{err_rodopt:.2e}, {int(df.success.sum())} converged, mean iterations {df.iterations.mean():.2f}")
+        if err_rodopt <= TARGET and df.success.all():
+            break
     bvp_tol = None
     for tol in BVP_TOLS:
         e = float(np.max(np.linalg.norm(bvp_loop(ALPHAS[sub], tol) - ref[sub], axis=1)))
@@ -247,7 +255,7 @@ def main() -> None:
         runs = [timed_own(lambda: run_sweep(workers=1)), timed_own(lambda: run_sweep(workers=2)),
                 timed_own(lambda: bvp_loop(ALPHAS, bvp_tol)),
                 timed_own(lambda: rodopt.sweep(cantilever, {"alpha": ALPHAS[:STABILITY_POINTS]}, N,
-                                               richardson=RICHARDSON, workers=1)),
+                                               richardson=RICHARDSON, workers=1, tol=TOL)),
                 timed_own(lambda: run_sweep(workers=1, batch=1))]
         ext = max(r[1] for r in runs)
         rates = [n / r[0] for n, r in zip((1000, 1000, 1000, STABILITY_POINTS, 1000), runs)]
@@ -307,7 +315,7 @@ def main() -> None:
         for c in chunks:
             res = {}
             for name, kw in (("dask", {"scheduler": client}), ("local", {"workers": 2})):
-                wall, d = timed(lambda: rodopt.sweep(cantilever, {"alpha": pts}, N, richardson=RICHARDSON,
+                wall, d = timed(lambda: rodopt.sweep(cantilever, {"alpha": pts}, N, richardson=RICHARDSON, tol=TOL,
                                                      stability=False, warm=False, chunk_size=c, **kw))
                 res[name] = (len(pts) / wall, task_overhead(d, wall, 2), d["chunk"].nunique())
             rows.append((c, res))
@@ -338,7 +346,10 @@ def main() -> None:
          "to minute, so ratios are taken pairwise.", "",
          "```", *info.get("lscpu", []), "```", "",
          f"The sweep: planar cantilever, tip load α = PL²/B at 1000 values from 0.1 to 10, N = {N} with "
-         f"Richardson over N, 2N, 4N (`richardson={RICHARDSON}`), warm-started along α (the secant "
+         f"Richardson over N, 2N, 4N (`richardson={RICHARDSON}`), IPOPT's `tol={TOL:g}` (the loosest of "
+         f"{', '.join(f'{t:g}' for t in IPOPT_TOLS)} whose sweep meets the target, as solve_bvp's tolerance "
+         "is the loosest of its ladder that does; rodopt's own feasibility and stationarity checks are "
+         "unchanged), warm-started along α (the secant "
          "predictor through the last two converged points, for all three levels), 16 points per IPOPT call "
          "(`batch=16`, the default; `rodopt.solve_many`) unless said, stability not computed unless said.", "",
          "| what | result |", "|---|---|",
@@ -380,7 +391,7 @@ def main() -> None:
         {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown, "bvp": bvp,
          "one_stability": one_stab,
          "dask": dask_r,
-         "local": local_r, "bvp_tol": bvp_tol, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
+         "local": local_r, "bvp_tol": bvp_tol, "N": N, "ipopt_tol": TOL, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
          "chunks": [[c, res] for c, res in rows], "fits": fits}, indent=1))
     print(f"wrote {args.out}", file=sys.stderr)
 

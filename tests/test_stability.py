@@ -87,3 +87,28 @@ def test_verdicts_and_modes():
     # eigenvalues approximate the continuum second variation (nπ)² − P
     below = R.solve(pinned(0.5 * math.pi**2), N=200).stability
     assert below.eigenvalues[:2] == pytest.approx([0.5 * math.pi**2, 3.5 * math.pi**2], rel=2e-3)
+
+
+def test_redundant_active_rows_are_dropped_before_the_shift_invert():
+    """A support on an obstacle's surface holds a node that the contact row holds too:
+    the active rows are linearly dependent and the KKT matrix [[H − σI, Aᵀ], [A, 0]] is
+    exactly singular.  The reduction keeps a basis of the rows, and the eigenvalues of H
+    on null(A) are then those of the dense reduced Hessian."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+
+    from rodopt.nlp import stability as S
+    n = 120
+    rng = np.random.default_rng(3)
+    H = sp.diags(np.linspace(-2.0, 5.0, n)).tocsc()
+    rows = rng.standard_normal((3, n))
+    A = sp.csr_matrix(np.vstack([rows, rows[0], rows[1] - 2.0 * rows[2]]))  # 5 rows, rank 3
+    with pytest.raises(RuntimeError):
+        S._shift_invert(H, A, 4)  # the singular KKT matrix (what a redundant row did)
+    B = S._independent_rows(A)
+    assert B.shape == (3, n)
+    w, _ = S._shift_invert(H, B, 4)
+    Z = sla.null_space(A.toarray())
+    exact = np.linalg.eigvalsh(Z.T @ H.toarray() @ Z)
+    near = exact[np.argsort(np.abs(exact + 1e-3))[:4]]  # the 4 nearest the shift σ = −1e-3
+    np.testing.assert_allclose(np.sort(w), np.sort(near), atol=1e-9)

@@ -34,6 +34,8 @@ DEGENERATE_TOL = 1e-6
 DENSE_LIMIT = 60
 #: more remaining constraint rows than this: no Schur complement, eigenvalues only
 SCHUR_LIMIT = 64
+#: the largest active-row matrix (rows × variables) reduced to independent rows densely
+QR_LIMIT = 4_000_000
 
 
 def _local_basis(nlp, x: np.ndarray) -> sp.csr_matrix:
@@ -203,8 +205,17 @@ def _verdict(nlp, x, p, H1, A1, Z, k: int, tol: float) -> Stability:
         kk = min(k, len(w))
         w, V1, method = w[:kk], (Zr @ V[:, :kk]), "dense"
     else:
+        # redundant active rows (a pin or clamp on an obstacle's surface holds the node the
+        # contact row holds) make the KKT matrix singular: keep independent ones
+        A1 = _independent_rows(A1)
         neg = _inertia_negative(H1, A1, -tol)
-        w, V1 = _shift_invert(H1, A1, k)
+        try:
+            w, V1 = _shift_invert(H1, A1, k)
+        except RuntimeError as exc:  # still singular (too large to reduce densely)
+            return Stability(Verdict.UNKNOWN, np.zeros(0), -1, np.zeros((0, nlp.st.N + 1, 3)),
+                             np.zeros((0, nlp.n_var)), "shift-invert",
+                             reason=f"not decided: the reduced KKT matrix is singular ({exc}); "
+                                    "the active constraints may be redundant")
         method = "shift-invert" if neg is None else "inertia+shift-invert"
         if neg is None:
             neg = -1
@@ -225,6 +236,20 @@ def _verdict(nlp, x, p, H1, A1, Z, k: int, tol: float) -> Stability:
     else:
         verdict = Verdict.STABLE
     return Stability(verdict, w, neg, _modes(nlp, p, x, vecs), vecs, method)
+
+
+def _independent_rows(A: sp.spmatrix) -> sp.spmatrix:
+    """The rows of ``A`` less those linearly dependent on the others (a rank-revealing
+    QR of ``Aᵀ``, dense: only up to ``QR_LIMIT`` entries, else ``A`` as it is)."""
+    m, n = A.shape
+    if m == 0 or m * n > QR_LIMIT:
+        return A
+    R, piv = sla.qr(A.toarray().T, mode="r", pivoting=True)
+    d = np.abs(np.diag(R))
+    rank = int(np.sum(d > 1e-10 * max(float(d[0]), 1e-300)))
+    if rank == m:
+        return A
+    return A[np.sort(piv[:rank])]
 
 
 def _shift_invert(H: sp.spmatrix, A: sp.spmatrix, k: int, sigma: float = -1e-3):
