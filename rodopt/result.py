@@ -54,7 +54,8 @@ class Stats:
         Whether the NLP was reused from an earlier solve of the same structure.
     warm_start : bool
         Whether the primal start came from an earlier solution of the same structure
-        (its exact NLP variables); IPOPT's multipliers are not passed.
+        (its exact NLP variables); its multipliers are passed too where IPOPT reads them
+        (``warm_start_init_point``, as in ``rodopt.nlp.ipopt.CONTACT_WARM_START``).
     max_violation : float
         Largest violation of the constraint rows and of the variable bounds at the
         returned point, nondimensional (units of L).

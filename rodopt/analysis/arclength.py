@@ -9,7 +9,11 @@ saddles and the unstable part of a branch are traced and labelled.  A fold is wh
 tangent's parameter component ``τₜ`` changes sign; there the smallest reduced
 eigenvalue crosses zero.
 
-Only structures without inequality constraints (equal edges) are supported.
+Only structures without inequality constraints (equal edges) are supported.  A scene
+with ``self_contact=True`` is followed while no node pair is near contact (its NLP then
+has no clearance rows): every point is checked against all node pairs, and a step that
+reaches contact, or whose twist + writhe jumps (a strand passed through another between
+two points, ``rodopt.analysis.continuation.LINK_JUMP``), is refused like a failed step.
 """
 from __future__ import annotations
 
@@ -25,16 +29,21 @@ from rodopt.nlp.assemble import Timing, assemble
 from rodopt.nlp.parameters import scene_parameters
 from rodopt.nlp.stability import to_scipy
 from rodopt.nlp.status import make as make_status
+from rodopt.result import Result
 from rodopt.scene import Scene
-from rodopt.solve import is_far, moved_initial, moved_result, solve
+from rodopt.solve import close_pairs, is_far, moved_initial, moved_result, solve
 
-from .continuation import Branch, branch_of, progress_bar
+from .continuation import Branch, branch_of, progress_bar, self_passage
+
+#: a node pair closer than this × 2a is in contact (as ``rodopt.solve``'s final check)
+CONTACT_FACTOR = 1.0 - 1e-7
 
 
 def arclength_continuation(make_scene: Callable[[float], Scene], start: float, stop: float,
                            N: int = 100, *, ds: float = 0.02, ds_max: float = 0.2,
                            max_steps: int = 400, tol: float = 1e-10, initial=None,
-                           progress: bool | Callable = False, **solve_options) -> Branch:
+                           progress: bool | Callable = False, max_halvings: int = 8,
+                           **solve_options) -> Branch:
     """Follow the equilibria of ``make_scene(t)`` from ``t = start`` through folds until
     ``t`` leaves the interval between ``start`` and ``stop`` (at either end), recording
     stability at every point.
@@ -58,11 +67,24 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         True: a tqdm bar on stderr counting the points (the total is not known in
         advance), with the parameter and the folds found; a callable gets ``(points,
         max_steps + 1)`` after each point.  Default: nothing printed.
+    max_halvings : int
+        With ``self_contact``: how many times a step refused (it reaches contact, or the
+        rod passes through itself) may be halved, from ``ds``, before the branch stops.
 
     Returns
     -------
     Branch
-        With ``message`` listing the folds found (parameter values).
+        With ``message`` listing the folds found (parameter values).  Not ``complete``
+        if a scene with ``self_contact`` reaches contact or would pass through itself
+        (the message says which and where): the points kept are all contact-free
+        equilibria of one topology.
+
+    Raises
+    ------
+    ValueError
+        If the first point does not converge, or its NLP has inequality rows (obstacles,
+        or node pairs of a self-contact scene already near contact: follow those with
+        ``rodopt.continuation``).
     """
     t0 = time.perf_counter()
     given = make_scene
@@ -76,6 +98,11 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
     if not first.success:
         raise ValueError(f"the first point did not converge ({first.status}): {first.message}")
     nlp, st = first.solution.nlp, first.solution.structure
+    contact = bool(getattr(make_scene(start), "self_contact", False))
+    if contact and st.self_pairs:
+        raise ValueError(f"arclength continuation follows a self_contact scene only where no node pair is near "
+                         f"contact; at parameter {start:g} {len(st.self_pairs)} pairs are: follow it with "
+                         "rodopt.continuation")
     if np.any(~np.isclose(nlp.lbg, nlp.ubg)) or np.any(np.isfinite(nlp.lbx)) or np.any(np.isfinite(nlp.ubx)):
         raise ValueError("arclength continuation needs an NLP with equality constraints only "
                          "(length_mode='equal')")
@@ -113,7 +140,10 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
         z = np.concatenate([x, lam, [t]]) + ds * tau
         for it in range(12):
             xz, lz, tz = z[:n], z[n:n + m], z[-1]
-            F, K, Ft = jac(xz, lz, tz)
+            try:
+                F, K, Ft = jac(xz, lz, tz)
+            except ValueError:  # the iterate left the scenes make_scene accepts (e.g. turns N cannot resolve)
+                return None, it
             arc = w**2 * tau[:n] @ (xz - x) + tau[-1] * (tz - t) - ds
             res = np.concatenate([F, [arc]])
             if np.max(np.abs(res)) < tol:
@@ -150,13 +180,25 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
     lo_t, hi_t = min(start, stop), max(start, stop)
     complete, message = False, ""
     bar = progress_bar(progress, None, "arclength")
+    floor, prev_scene = ds * 0.5 ** max_halvings, make_scene(start)
     try:
         for _ in range(max_steps):
             while True:
                 z, it = correct(x, lam, t, tau, ds)
+                refused = None
                 if z is not None:
-                    break
+                    scene = make_scene(float(z[-1]))
+                    res_t = assemble(scene, st, nlp, params(float(z[-1])), z[:n], z[n:n + m],
+                                     make_status("converged"), {"iter_count": it}, Timing(reused=True, warm=True))
+                    refused = _refusal(res_t, scene, pts[-1][1], prev_scene, st) if contact else None
+                    if refused is None:
+                        break
+                    refused = f"between parameters {t:.8g} and {float(z[-1]):.8g} {refused}"
                 ds *= 0.5
+                if refused is not None:  # a converged step off the branch: shorter, and never longer again
+                    ds_max = min(ds_max, ds)
+                    if ds < floor:
+                        raise RuntimeError(f"{refused}; the step could not be shortened past it")
                 if ds < 1e-8:
                     raise RuntimeError("step size underflow")
             new_tau = tangent(z[:n], z[n:n + m], z[-1], tau)
@@ -166,10 +208,7 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
                     folds.append(refine_fold(x, lam, t, tau, ds))
                 except (RuntimeError, ValueError):
                     folds.append(0.5 * (t + z[-1]))  # unrefined: midpoint of the bracket
-            x, lam, t, tau = z[:n], z[n:n + m], float(z[-1]), new_tau
-            scene = make_scene(t)
-            res_t = assemble(scene, st, nlp, params(t), x, lam, make_status("converged"),
-                             {"iter_count": it}, Timing(reused=True, warm=True))
+            x, lam, t, tau, prev_scene = z[:n], z[n:n + m], float(z[-1]), new_tau, scene
             _ = res_t.stability
             pts.append((t, res_t))
             if bar is not None:
@@ -200,3 +239,16 @@ def arclength_continuation(make_scene: Callable[[float], Scene], start: float, s
     branch = branch_of(pts, complete, message, time.perf_counter() - t0, True)
     branch.folds = folds
     return branch
+
+
+def _refusal(res: Result, scene, before: Result, scene_before, st) -> str | None:
+    """Why a converged point of a self-contact scene is not on the branch (its NLP holds no
+    node pair apart): rodopt's check refused it, a pair is in contact (all pairs, k-d
+    tree), or the rod passed through itself since ``before``; None if it is."""
+    if not res.success:
+        return f"rodopt's check refused the point ({res.status}: {res.message})"
+    near = close_pairs(res.positions, st, scene.rod.radius, CONTACT_FACTOR)
+    if near:
+        return (f"the rod reaches self-contact ({len(near)} node pairs closer than 2a, e.g. {sorted(near)[0]}), "
+                "which this branch's NLP (no clearance rows) does not hold: continue with rodopt.continuation")
+    return self_passage(before, scene_before, res, scene)

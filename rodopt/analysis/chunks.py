@@ -13,7 +13,7 @@ import os
 import socket
 import time
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
@@ -23,11 +23,16 @@ from rodopt.result import Solution
 from rodopt.scene import Ring, Scene
 from rodopt.solve import solve
 
-from .continuation import feasible_step
+from .continuation import feasible_step, self_passage
 
 #: how a point was started: the secant predictor, a converged neighbour's exact variables,
 #: the default (or the user's ``initial``)
 STARTS = ("secant", "neighbour", "default")
+#: the status of a self-contact point none of whose starts gave an equilibrium of its
+#: neighbour's topology: each converged one has twist + writhe jumped from the point it
+#: started from (the default start: from the nearest converged neighbour), i.e. it is on
+#: another branch, reached through the rod itself (``continuation.self_passage``)
+SELF_PASSAGE = "self_passage"
 #: converged results a chunk keeps for warm starts (memory: N = 1e5 is MBs per result)
 KEEP_RESULTS = 8
 #: BLAS threads per worker while a chunk runs (see ``blas_limit``)
@@ -195,6 +200,8 @@ def _batch_rows(task: ChunkTask, first: int, group: list, converged: deque, work
                          else (target, task.N, {"initial": None, **task.options}))
     except Exception:  # noqa: BLE001 - the one-point path reports the refused scene
         return {}
+    if any(getattr(c[0], "self_contact", False) for c in calls):
+        return {}  # solve_many solves these alone anyway: the one-point path also checks self-passage
     kw = {k: v for k, v in calls[0][2].items() if k != "initial"}
     if any(c[1] != calls[0][1] or {k: v for k, v in c[2].items() if k != "initial"} != kw for c in calls):
         return {}  # the points' solves differ in more than the scene: one at a time
@@ -232,7 +239,10 @@ def _batch_rows(task: ChunkTask, first: int, group: list, converged: deque, work
 def _point_row(task: ChunkTask, pos: int, index: int, line: int, params: dict, converged: deque,
                worker: str) -> dict:
     """The row of one point solved alone: from the secant predictor or the nearest
-    converged neighbour, retried from the neighbour and then the default start."""
+    converged neighbour, retried from the neighbour and then the default start.  With
+    self-contact, a warm start that converged through the rod itself (``self_passage``
+    against the point it started from; the default start against the nearest converged
+    neighbour) is retried too, and if no start is left the row is ``SELF_PASSAGE``."""
     t0 = time.perf_counter()
     base = {"point": index, "line": line, "chunk": task.key, **params, "N": task.N, "worker": worker, "batch": 1}
     try:
@@ -241,24 +251,33 @@ def _point_row(task: ChunkTask, pos: int, index: int, line: int, params: dict, c
         return {**base, **_nan_row(), "status": "error", "success": False, "attempts": 0,
                 "start": "none", "warm_from": -1, "seconds": time.perf_counter() - t0,
                 "message": f"make_scene: {type(exc).__name__}: {exc}"}
-    starts = []
+    contact = bool(getattr(target.scene if is_problem(target) else target, "self_contact", False))
+    starts = []  # (kind, guess, source index, the converged result its topology must match)
+    near = None
     if task.warm and converged:
         last = converged[-1]
         if (task.predictor == "secant" and len(converged) >= 2
                 and last[0] == pos - 1 and converged[-2][0] == pos - 2 and last[2] == line == converged[-2][2]):
             guess = _secant(converged[-2][3:], last[3:], params, task.names, task.scales)
             if guess is not None:
-                starts.append(("secant", guess, last[1]))
+                starts.append(("secant", guess, last[1], last[4]))
         near = min(reversed(converged), key=lambda c: _dist(c[3], params, task.names, task.scales))
-        starts.append(("neighbour", near[4], near[1]))
-    starts.append(("default", task.initial, -1))
-    kept, errors = None, []  # the last solve that returned: (result, start, source)
-    for attempt, (kind, guess, source) in enumerate(starts, 1):
+        starts.append(("neighbour", near[4], near[1], near[4]))
+    starts.append(("default", task.initial, -1, None if near is None else near[4]))
+    kept, errors, passed = None, [], None  # the last solve that returned: (result, start, source)
+    for attempt, (kind, guess, source, before) in enumerate(starts, 1):
         try:
             res = solve_target(target, task.N, task.options, guess)
         except Exception as exc:  # noqa: BLE001 - e.g. a scene the solver refuses at this point
             errors.append(f"{kind} start: {type(exc).__name__}: {exc}")
             continue
+        why = None
+        if contact and before is not None and res.success:
+            why = self_passage(before, before.scene, res, res.scene)
+        if why is not None:  # an equilibrium, but of another branch: not this line's point
+            res = replace(res, success=False, status=SELF_PASSAGE, message=f"{kind} start: {why}")
+            errors.append(res.message)
+            passed = (res, kind, source)
         kept = (res, kind, source)
         if res.success:
             break
@@ -266,11 +285,11 @@ def _point_row(task: ChunkTask, pos: int, index: int, line: int, params: dict, c
         return {**base, **_nan_row(), "status": "error", "success": False, "attempts": attempt,
                 "start": kind, "warm_from": source, "seconds": time.perf_counter() - t0,
                 "message": "; ".join(errors)}
-    res, kind, source = kept
+    res, kind, source = kept if kept[0].success or passed is None else passed
     row = {**base, **_result_fields(res, task.stability), "attempts": attempt, "start": kind,
            "warm_from": source}
     if errors and not res.success:
-        row["message"] = "; ".join([row["message"], *errors])
+        row["message"] = "; ".join(dict.fromkeys([row["message"], *errors]))
     if res.success:
         converged.append((pos, index, line, params, res))
     row["seconds"] = time.perf_counter() - t0

@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 from rodopt.discrete.geometry import writhe
 from rodopt.nlp.ipopt import CONTACT_WARM_START
 from rodopt.result import Result, Solution
-from rodopt.scene import Scene
+from rodopt.scene import Clamp, Scene
 from rodopt.solve import solve
 
 
@@ -137,7 +137,6 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
     t0 = time.perf_counter()
     target_i = 0
     bar = progress_bar(progress, len(values), "continuation")
-    last_link = None  # self-contact: twist + writhe of the last point (a jump of ±2 is a self-passage)
     try:
         prev_guess = initial
         while target_i < len(values):
@@ -159,11 +158,10 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
                 if res is None or not res.success:
                     res = solve(scene, N, initial=guess, **solve_options)
                 passed = None
-                if res.success and getattr(scene, "self_contact", False):
-                    lk = linking(res)
-                    if last_link is not None and abs(lk - last_link) > LINK_JUMP:
-                        passed = (f"the rod passed through itself between parameters {lo:.8g} and {v:.8g} "
-                                  f"(twist + writhe jumped from {last_link:.4f} to {lk:.4f}): another branch")
+                if res.success and getattr(scene, "self_contact", False) and pts:
+                    why = self_passage(pts[-1][1], pts[-1][1].scene, res, scene)
+                    if why is not None:
+                        passed = f"between parameters {lo:.8g} and {v:.8g} {why}"
                 if res.success and passed is None:
                     break
                 if lo is None or halvings >= max_halvings:
@@ -177,8 +175,6 @@ def continuation(make_scene: Callable[[float], Scene], values: Sequence[float], 
                 halvings += 1
             if res is None or not res.success:
                 break
-            if getattr(scene, "self_contact", False):
-                last_link = lk
             if stability:
                 _ = res.stability
             pts.append((v, res))
@@ -231,7 +227,47 @@ LINK_JUMP = 1.0
 def linking(res: Result) -> float:
     """Twist + writhe of a result's centreline and frames (turns): the frames' twist
     angles over 2π plus ``rodopt.discrete.geometry.writhe`` of the nodes."""
-    return float(np.sum(res.twist_angles)) / (2.0 * math.pi) + writhe(res.positions)
+    cached = res.__dict__.get("_linking")  # writhe is O(N²): once per result
+    if cached is None:
+        cached = res.__dict__["_linking"] = float(np.sum(res.twist_angles)) / (2.0 * math.pi) + writhe(res.positions)
+    return cached
+
+
+def imposed_turns(scene: Scene) -> float:
+    """The turns the clamps impose on the material frame, end minus start (turns; 0
+    without two clamps): twist + writhe follows them continuously along a branch."""
+    if isinstance(scene.start, Clamp) and isinstance(scene.end, Clamp):
+        return float(scene.end.turns - scene.start.turns)
+    return 0.0
+
+
+def self_passage(before: Result, scene_before: Scene, after: Result, scene_after: Scene) -> str | None:
+    """Why ``after`` is not on the branch of ``before``, or None if it is.
+
+    Twist + writhe (``linking``, turns) changes continuously with the clamps' turns and the
+    shape, except where one strand passes through another, where it jumps by ±2; a change
+    of ``linking`` beyond the change of the imposed turns by more than ``LINK_JUMP`` is
+    such a passage, reached through a state the node-pair rows did not hold apart.
+
+    Parameters
+    ----------
+    before, after : Result
+        Two converged points of one self-contact scene family (``after`` started from
+        ``before``, or is compared with it).
+    scene_before, scene_after : Scene
+        Their scenes (for the clamps' turns).
+
+    Returns
+    -------
+    str or None
+        The passage, in words (twist + writhe of both points, turns), or None.
+    """
+    a, b = linking(before), linking(after)
+    jump = (b - a) - (imposed_turns(scene_after) - imposed_turns(scene_before))
+    if abs(jump) <= LINK_JUMP:
+        return None
+    return (f"the rod passed through itself (twist + writhe went from {a:.4f} to {b:.4f} turns, "
+            f"{jump:+.4f} beyond the clamps' turns): another branch")
 
 
 #: halvings of a secant step that would carry a node into an obstacle

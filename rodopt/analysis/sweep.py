@@ -375,6 +375,23 @@ def check_out(out) -> tuple:
 
 # ----------------------------------------------------------------------------- driver
 
+def _batched_point_seconds(grid: Grid, make_scene, N: int, options: dict, stability: bool, predictor: str,
+                           initial, batch: int, cold: float) -> float:
+    """The seconds of a warm point in a batch, which size the chunks where a task costs
+    something (``_probe``'s point is solved alone from the default start: several times
+    a batched point, so chunks came out too small and a Dask sweep lost a fifth of its
+    time to task overhead): the first line's first ``2 + batch`` points solved here as a
+    chunk is (two alone, then one batch; this also builds the batch's NLP before local
+    workers fork), the median of the batched points; ``cold`` if there are too few."""
+    line = grid.lines[0][:2 + batch] if grid.lines else ()
+    if len(line) < 2 + batch:
+        return cold
+    probe = ChunkTask("probe", [(i, 0, grid.points[i]) for i in line], make_scene, N, options, stability, True,
+                      predictor, initial, grid.names, grid.scales, batch)
+    rows = [r for r in run_chunk(probe) if r["success"] and r["batch"] > 1]  # less their share of the build
+    return float(np.median([r["seconds"] - r["build_seconds"] for r in rows])) if rows else cold
+
+
 def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bool) -> float:
     """Bad input is refused before the sweep starts (``ValueError``): the factory is
     called and a point solved here, in the driver (this also builds the NLP, which forked
@@ -492,9 +509,13 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         point's share of its batch's),
         ``build_seconds``, ``seconds`` (the point in all: scene, attempts, stability),
         ``N``, ``model``, ``worker`` (host:pid), ``message``.  Physical values are NaN
-        where the point did not converge.  ``df.attrs``: ``complete`` (False if
-        interrupted), ``message``, ``seconds``, ``runner``.  On ``KeyboardInterrupt`` the
-        finished points are returned (and written), as ``continuation`` does.
+        where the point did not converge.  ``status`` is the solve's, or ``error`` (the
+        scene or the solver raised), or ``self_passage`` (a self-contact point every
+        start of which converged onto another branch: twist + writhe jumped from the
+        neighbour's, the rod passed through itself; ``chunks.SELF_PASSAGE``).
+        ``df.attrs``: ``complete`` (False if interrupted), ``message``, ``seconds``,
+        ``runner``.  On ``KeyboardInterrupt`` the finished points are returned (and
+        written), as ``continuation`` does.
     """
     require("pandas", "rodopt.sweep")
     from .executors import check_picklable, open_runner
@@ -530,6 +551,9 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         store = Checkpoints(path, manifest, fresh=not resume) if path is not None else None
         done = store.load() if store is not None else {}
         remaining = [i for i in range(len(g.points)) if i not in done]
+        if chunk_size is None and runner.task_seconds > 0 and batch > 1 and warm:
+            point_seconds = _batched_point_seconds(g, make_scene, N, solve_options, stability, predictor, initial,
+                                                   batch, point_seconds)
         size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds,
                                                 batch)
         # a chunk is named by its first point: unique across resumed runs too
