@@ -177,6 +177,32 @@ def logger() -> tuple:
     return log, say
 
 
+def _control_work(n: int = 3_000_000) -> float:
+    """A fixed CPU-bound workload with no rodopt in it (pure Python and a small dense
+    numpy solve): the control for what two processes get from this machine."""
+    t = time.perf_counter()
+    acc = 0
+    for i in range(n):
+        acc += i * i
+    A = np.random.default_rng(0).standard_normal((200, 200)) + 200 * np.eye(200)
+    for _ in range(200):
+        np.linalg.solve(A, np.ones(200))
+    return time.perf_counter() - t
+
+
+def machine_scaling() -> float:
+    """Speed-up of two processes running ``_control_work`` at once over one alone
+    (2 × t_alone / t_both): the most any two-process sweep can get here."""
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(2) as ex:
+        list(ex.map(_control_work, [10_000, 10_000]))  # start both workers
+        alone = ex.submit(_control_work).result()
+        t = time.perf_counter()
+        list(ex.map(_control_work, [3_000_000, 3_000_000]))
+        both = time.perf_counter() - t
+    return 2.0 * alone / both
+
+
 def timed(fn):
     t = time.perf_counter()
     out = fn()
@@ -247,7 +273,7 @@ def main() -> None:
 
     # --- 1. one core vs solve_bvp, 2. two workers vs one (interleaved); a repeat during
     # which other jobs took more than 10 % of the machine is logged and not counted
-    one, two, bvp, one_stab, slowdown, single = [], [], [], [], [], []
+    one, two, bvp, one_stab, slowdown, single, control = [], [], [], [], [], [], []
     attempts = 0
     while len(one) < rep and attempts < 4 * rep:
         attempts += 1
@@ -267,6 +293,8 @@ def main() -> None:
         if ext <= 0.10:
             for lst, r in zip((one, two, bvp, one_stab, single, slowdown), (*rates, slow)):
                 lst.append(r)
+            control.append(machine_scaling())
+            say(f"repeat {attempts}: the control workload (no rodopt) in 2 processes / 1: {control[-1]:.2f}")
     if not one:
         raise SystemExit("no repeat ran on an idle machine; try again with --wait-idle")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]
@@ -365,6 +393,8 @@ def main() -> None:
          f"| 2 local workers, points/s | {fmt_range(two)} |",
          f"| 2 workers / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_two, '{:.2f}')} |",
          f"| time of a point in the 2 workers / alone (both cores computing) | {fmt_range(slowdown, '{:.2f}')} |",
+         f"| control: a fixed workload without rodopt, 2 processes / 1 (this machine's own "
+         f"two-process scaling) | {fmt_range(control, '{:.2f}')} |",
          f"| Dask LocalCluster, 2 workers × 1 thread, points/s | {fmt_range(dask_r)} |",
          f"| local pool of 2, same runs, points/s | {fmt_range(local_r)} |",
          f"| Dask / local pool (pairwise; target ≥ 0.85) | {fmt_range(ratio_dask, '{:.2f}')} |",
@@ -388,8 +418,8 @@ def main() -> None:
           "a tenth of the work.", "", "Log:", "", "```", *log, "```", ""]
     Path(args.out).write_text("\n".join(L))
     Path(args.out).with_suffix(".json").write_text(json.dumps(
-        {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown, "bvp": bvp,
-         "one_stability": one_stab,
+        {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown,
+         "control_scaling": control, "bvp": bvp, "one_stability": one_stab,
          "dask": dask_r,
          "local": local_r, "bvp_tol": bvp_tol, "N": N, "ipopt_tol": TOL, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
          "chunks": [[c, res] for c, res in rows], "fits": fits}, indent=1))

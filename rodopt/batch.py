@@ -108,8 +108,16 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         if j - i == 1:
             out[i] = solve(scenes[i], N, initial=starts[i], **options)
         else:
-            out[i:j] = _solve_batch(scenes[i:j], N, [p[1] for p in plans[i:j]], plans[i][0], starts[i:j],
-                                    opts, options)
+            # a short group is padded to the full K with copies of its last point: one
+            # batch NLP per K serves every group (a build costs 0.1–0.5 s, a copy's share
+            # of the call ~0.2–4 ms), not one per remainder of a chunk
+            idx = list(range(i, j)) + [j - 1] * (batch - (j - i))
+            done = _solve_batch([scenes[t] for t in idx], N, [plans[t][1] for t in idx], plans[i][0],
+                                [starts[t] for t in idx], opts, options, real=j - i)
+            if j - i < batch:
+                for res in done[:j - i]:
+                    res.stats.extra["batch"].update(size=j - i, padded=batch - (j - i))
+            out[i:j] = done[:j - i]
         i = j
     return out
 
@@ -134,9 +142,10 @@ def _plan(scene, N: int, opts: dict, start=None) -> Optional[tuple]:
     return sts, stacked_parameters(scene, list(sts))
 
 
-def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts: dict, options: dict) -> list:
+def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts: dict, options: dict,
+                 real: Optional[int] = None) -> list:
     """One IPOPT call for the K scenes of one structure; each point checked on its own,
-    the failures solved alone."""
+    the failures solved alone (only the first ``real`` ones: the rest pad the call)."""
     t0 = time.perf_counter()
     K = len(scenes)
     ipopt = ipopt_options(opts["tol"], opts["max_iter"], opts["verbose"], opts["ipopt"])
@@ -175,6 +184,8 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
             res.stats.wall_seconds = share
             res.stats.extra["batch"] = {"size": K, "ipopt_seconds": spent, "alone": None}
     for k, why in lone:  # never poisoned by a neighbour: the point alone, from its own start
+        if real is not None and k >= real:
+            continue
         res = solve(scenes[k], N, initial=starts[k], **options)
         res.stats.extra["batch"] = {"size": K, "ipopt_seconds": spent, "alone": why}
         out[k] = res

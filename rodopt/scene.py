@@ -43,6 +43,9 @@ def _natural_curvature(value, L: float):
     if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
         raise ValueError("Rod.natural_curvature must be a pair (κ̂2, κ̂3) in the material frame "
                          f"(1/length) or a callable s -> (n, 2); got the single number {value!r}")
+    if (type(value) is tuple and len(value) == 2 and all(type(c) is float for c in value)
+            and math.isfinite(value[0]) and math.isfinite(value[1])):
+        return value  # the common case (the default (0.0, 0.0)), without numpy
     v = vector3("Rod.natural_curvature", value) if np.size(value) == 2 else None
     if v is None:
         raise ValueError(f"Rod.natural_curvature must be a pair (κ̂2, κ̂3), got {value!r}")

@@ -35,6 +35,11 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
     for a wrong shape, non-numbers, non-finite entries, or a zero vector where a direction
     is needed.
     """
+    if type(value) is tuple and len(value) == 3 and not unit:  # the commonest case: three floats
+        x, y, z = value
+        if (type(x) is float and type(y) is float and type(z) is float
+                and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            return value
     if (isinstance(value, tuple) and len(value) in (2, 3)
             and all(isinstance(v, (float, int)) and not isinstance(v, bool) for v in value)):
         try:

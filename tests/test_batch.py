@@ -53,6 +53,25 @@ def test_batched_points_match_the_elastica_and_the_points_alone(richardson):
         assert nxt.success and nxt.stats.warm_start and nxt.stats.iterations <= 3
 
 
+def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
+    """Six points at batch = 4: a call of four, then the last two padded with a copy to
+    four (one batch NLP for both calls, not one more for K = 2); the padded points are
+    the points alone, and the copies are not returned."""
+    from rodopt.nlp.cache import _CACHE, clear_cache
+    clear_cache()
+    first = rodopt.solve(cantilever(1.0), 20, richardson=3)
+    alphas = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6]
+    many = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3)
+    assert len(many) == 6 and all(m.success for m in many)
+    assert [m.stats.extra["batch"].get("padded", 0) for m in many] == [0, 0, 0, 0, 2, 2]
+    assert [m.stats.extra["batch"]["size"] for m in many] == [4, 4, 4, 4, 2, 2]
+    levels = tuple(s.structure for s in first.levels)
+    assert sorted(k[2] for k in _CACHE if k[0] == "batch" and k[1] == levels) == [4]
+    for a, m in zip(alphas[4:], many[4:]):
+        alone = rodopt.solve(cantilever(a), 20, richardson=3, initial=first)
+        np.testing.assert_allclose(m.positions, alone.positions, atol=1e-8)
+
+
 def test_a_point_that_fails_in_a_batch_is_solved_alone_and_its_neighbours_are_not_poisoned():
     first = rodopt.solve(cantilever(1.0), 40)
     alphas = [1.05, 1.1, 1000.0, 1.15]  # α = 1000 from α = 1's shape needs more than 4 iterations

@@ -14,6 +14,9 @@ import numpy as np
 
 from . import _backend as bk
 
+#: the cross product over the last axis, for numpy arrays and CasADi symbols alike
+cross = bk.cross
+
 
 def edges(X: np.ndarray) -> np.ndarray:
     """Edge vectors ``e_i = x_i − x_{i−1}``, shape (N, 3)."""

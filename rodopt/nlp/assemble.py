@@ -14,7 +14,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from rodopt.discrete.geometry import bishop_frames, transport
+from rodopt.discrete.geometry import bishop_frames, cross, transport
 from rodopt.result import Contact, Reaction, Result, Solution, Stability, Stats, Verdict
 from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 
@@ -202,14 +202,6 @@ def reactions_many(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: np.ndarray,
             f = dLdp[:, base + 6 * k: base + 6 * k + 3] * fs
             out[f"support{k + 1}"] = (f, np.zeros_like(f))
     return out
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product along the last axis (``np.cross`` costs ~20 µs of overhead per call,
-    this ~6 µs)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def iterations(ipstats: dict) -> int:
