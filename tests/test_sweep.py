@@ -381,3 +381,28 @@ def test_import_rodopt_loads_no_sweep_dependency():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
     assert Result is rodopt.Result and rodopt.sweep is S.sweep
+
+
+def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_line():
+    """``chunks._quadratic`` extrapolates through three points of a line (unevenly
+    spaced, as a resumed or refined line may be): exact for variables quadratic in the
+    parameter, where the secant is off by the curvature term."""
+    from types import SimpleNamespace
+
+    from rodopt.analysis.chunks import _quadratic, _secant
+    from rodopt.nlp.structure import structure_of
+    from rodopt.result import Solution
+    st = structure_of(rodopt.Scene(rodopt.Rod(1.0, 1.0, 1.0), start=rodopt.Clamp()), 8)
+
+    def point(a):
+        x = np.array([1.0 + 2.0 * a + 3.0 * a * a, -a * a])
+        return {"alpha": a, "angle": -90}, SimpleNamespace(levels=(), solution=Solution(st, x, np.array([a])))
+    names, scales = ("alpha", "angle"), {"alpha": 1.0}
+    pts = [point(a) for a in (0.1, 0.25, 0.3)]
+    exact = point(0.7)[1].solution.x
+    q = _quadratic(*pts, {"alpha": 0.7, "angle": -90}, names, scales)
+    np.testing.assert_allclose(q.x, exact, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(q.p, [0.7], atol=1e-15)
+    lin = _secant(pts[1], pts[2], {"alpha": 0.7, "angle": -90}, names, scales)
+    assert np.max(np.abs(lin.x - exact)) > 0.1  # the curvature the secant leaves out
+    assert _quadratic(*pts, {"alpha": 0.7, "angle": -120}, names, scales) is None  # not on the line

@@ -474,9 +474,10 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         Warm-start from the neighbours (False: every point from ``initial``).
     batch : int, optional
         Points of a line solved together in one IPOPT call (``rodopt.solve_many``), from
-        the secant through the last two converged points; each is still checked on its
-        own, and a point that fails in a batch is solved alone (secant, neighbour,
-        default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
+        the secant through the last two converged points (the quadratic through the last
+        three where the line has them: a batch is predicted up to K points ahead); each
+        is still checked on its own, and a point that fails in a batch is solved alone
+        (secant, neighbour, default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
         planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
         dominates, and ``rodopt.batch.BATCH_3D`` (8) otherwise (a 3D point's cost is
         its Hessian, and a batch's longer predictions cost iterations; measured on the
