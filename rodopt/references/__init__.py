@@ -12,7 +12,8 @@ Planar (xy-plane, tangent angle from +x, start clamp at the origin along +x):
 :func:`planar_elastica`, :func:`clamped_s_curve`, :func:`clamped_loop`; generic
 :func:`solve_planar_bvp` / :func:`shoot_planar` with :class:`ClampedEnd`, :class:`PinnedEnd`,
 :class:`FreeEnd`. Spatial: :func:`greenhill`, :func:`helix`, :func:`michell_ring`. Contact:
-:func:`cantilever_on_floor`, :func:`lifted_heavy_rod`, :func:`tube_helix`.
+:func:`cantilever_on_floor`, :func:`lifted_heavy_rod`, :func:`tube_helix`,
+:func:`uniform_ply`, :func:`plectoneme_plateau`.
 """
 
 from ._elliptic import complete_e, complete_k, ellip_d, ellip_e, ellip_f, jacobi_amplitude
@@ -42,6 +43,7 @@ from .helical3d import (
     natural_helix,
 )
 from .kirchhoff3d import Rod3DSolution, SpatialClamp, SpatialFreeEnd, SpatialGuidedEnd, solve_kirchhoff3d
+from .ply import PlectonemePlateau, UniformPly, plectoneme_plateau, uniform_ply
 from .precurved import PrecurvedCantilever, PrecurvedEndMoment, precurved_cantilever, precurved_end_moment
 from .rings import PinchedRing, RingOnPoint, pinched_ring, ring_on_point
 from .supported import SimplySupportedBeam, ThreePointBending, simply_supported_point_load, three_point_bending
@@ -74,6 +76,7 @@ __all__ = [
     "NaturalHelix",
     "PinchedRing",
     "PinnedEnd",
+    "PlectonemePlateau",
     "PlanarSolution",
     "PointLoad",
     "PrecurvedCantilever",
@@ -92,6 +95,7 @@ __all__ = [
     "TwistedRing",
     "TwistedRod",
     "TwistedUnderTorque",
+    "UniformPly",
     "bend45",
     "bend45_linear_deflection",
     "buckled_column",
@@ -122,6 +126,7 @@ __all__ = [
     "natural_helix",
     "pinched_ring",
     "planar_elastica",
+    "plectoneme_plateau",
     "precurved_cantilever",
     "precurved_end_moment",
     "ring_on_point",
@@ -133,4 +138,5 @@ __all__ = [
     "torque_tension_condition",
     "tube_helix",
     "twisted_under_torque",
+    "uniform_ply",
 ]

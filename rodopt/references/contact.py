@@ -14,6 +14,8 @@
   compression, with torque-free ends (Lubinski), in finite-angle form and in Lubinski's
   small-angle form.
 
+Self-contact between two strands (a ply, a plectoneme) is in :mod:`rodopt.references.ply`.
+
 All planar references lie in the xy-plane; gravity and loads point along −y.  They
 import nothing from rodopt outside ``rodopt.references``.
 """
