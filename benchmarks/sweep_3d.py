@@ -68,22 +68,20 @@ TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
 #: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), one
-#: point per IPOPT call (``batch=1``), 8 (the sweep's default for 3D scenes) or 16, and
+#: point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 4, 8, 16, and
 #: IPOPT's ``tol`` (default 1e-10) loosened as solve_bvp's is, where the target allows
 #: (rodopt's own feasibility and stationarity checks are unchanged)
-CANDIDATES = ((16, {"richardson": 2, "batch": 1}), (32, {"richardson": 2, "batch": 1}),
-              (48, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 8}),
+CANDIDATES = ((32, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 1}),
               (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 8}),
-              (12, {"richardson": 3, "batch": 16}),
-              (12, {"richardson": 3, "batch": 1, "tol": 1e-7}), (12, {"richardson": 3, "batch": 8, "tol": 1e-7}),
-              (12, {"richardson": 3, "batch": 1, "tol": 1e-8}),
-              (16, {"richardson": 3, "batch": 1}), (16, {"richardson": 3, "batch": 8}),
-              (16, {"richardson": 3, "batch": 1, "tol": 1e-7}),
-              (64, {"batch": 1}), (128, {"batch": 1}), (128, {"batch": 8}),
+              (12, {"richardson": 3, "batch": 1, "tol": 1e-7}), (12, {"richardson": 3, "batch": 4, "tol": 1e-7}),
+              (12, {"richardson": 3, "batch": 8, "tol": 1e-7}), (12, {"richardson": 3, "batch": 16, "tol": 1e-7}),
+              (11, {"richardson": 3, "batch": 4, "tol": 1e-7}), (11, {"richardson": 3, "batch": 8, "tol": 1e-7}),
+              (16, {"richardson": 3, "batch": 1}),
+              (128, {"batch": 1}),
               # compiled to C (the on-disk cache; compiled in the untimed pass)
-              (12, {"richardson": 3, "batch": 1, "jit": True}), (16, {"richardson": 3, "batch": 1, "jit": True}),
+              (12, {"richardson": 3, "batch": 1, "jit": True}),
               (12, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}),
-              (16, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}))
+              (11, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}))
 
 
 def bend(P: float) -> rodopt.Scene:
@@ -212,7 +210,9 @@ def main() -> None:
     # --- accuracy of each setting and of the peer's tolerances
     acc = []
     for N, opts in CANDIDATES:
-        run_sweep(loads[:3], N, opts)  # builds the NLP
+        t = time.perf_counter()
+        run_sweep(loads[:2 + 2 * opts.get("batch", 1)], N, opts)  # builds the NLPs (a batch's too)
+        build = time.perf_counter() - t
         t = time.perf_counter()
         df = run_sweep(loads, N, opts)
         wall = time.perf_counter() - t
@@ -221,7 +221,8 @@ def main() -> None:
                     "converged": int(df["success"].sum()), "iterations": float(df["iterations"].mean()),
                     "points_per_second": points / wall,
                     "ipopt_ms": 1e3 * float(df["ipopt_seconds"].median()),
-                    "point_ms": 1e3 * float(df["seconds"].median()), "model": str(df["model"].iloc[0])})
+                    "point_ms": 1e3 * float(df["seconds"].median()), "model": str(df["model"].iloc[0]),
+                    "build_seconds": build})
         say(f"rodopt {label(N, opts)}: worst tip error {e:.2e} L, {acc[-1]['converged']}/{points} converged, "
             f"{acc[-1]['iterations']:.2f} iterations, {points / wall:.0f} points/s (untimed pass)")
     bvp_acc = []
@@ -329,13 +330,15 @@ def main() -> None:
            f"3× target is {'met' if verdict else 'NOT met'}.", "",
            "## Accuracy and untimed rates of every setting tried", "",
            "| setting | model | worst tip error / L | mean IPOPT iterations | IPOPT call, median ms | "
-           "point, median ms | points/s (one untimed pass) |", "|---|---|---|---|---|---|---|"]
+           "point, median ms | points/s (one untimed pass, NLPs built) | first points, building the NLPs, s |",
+           "|---|---|---|---|---|---|---|---|"]
     for a in acc:
         L_.append(f"| rodopt {a['label']} | {a['model']} | {a['error']:.2e} | {a['iterations']:.2f} | "
-                  f"{a['ipopt_ms']:.1f} | {a['point_ms']:.1f} | {a['points_per_second']:.0f} |")
+                  f"{a['ipopt_ms']:.1f} | {a['point_ms']:.1f} | {a['points_per_second']:.0f} | "
+                  f"{a['build_seconds']:.2f} |")
     for b in bvp_acc:
         L_.append(f"| solve_bvp tol {b['tol']:g} (up to {b['max_nodes']} nodes) | Kirchhoff ODE | "
-                  f"{b['error']:.2e} | | | | {b['points_per_second']:.0f} |")
+                  f"{b['error']:.2e} | | | | {b['points_per_second']:.0f} | |")
     timers = sorted(one["timers"].items(), key=lambda kv: -kv[1]["ms"])
     L_ += ["", f"## Where a rodopt point's time goes ({best})", "",
            "Profiled as `rodopt.solve` from the previous load's result, one point per IPOPT call.  "

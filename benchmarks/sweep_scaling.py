@@ -50,6 +50,8 @@ IPOPT_TOLS = (1e-6, 1e-7, 1e-8, 1e-10)
 TOL = 1e-10
 BVP_TOLS = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 CHUNKS = (1, 2, 5, 10, 25, 50, 125, 250)
+#: points of the long sweep (the two-worker scaling without the fixed costs of a short one)
+LONG = 10_000
 #: the throughput with stability verdicts is measured on the first this many points
 STABILITY_POINTS = 200
 
@@ -178,28 +180,37 @@ def logger() -> tuple:
 
 
 def _control_work(n: int = 3_000_000) -> float:
-    """A fixed CPU-bound workload with no rodopt in it (pure Python and a small dense
-    numpy solve): the control for what two processes get from this machine."""
+    """A fixed CPU-bound workload with no rodopt in it (pure Python: no BLAS, whose own
+    threads would oversubscribe the cores), the control for what two processes get
+    from this machine."""
     t = time.perf_counter()
     acc = 0
     for i in range(n):
         acc += i * i
-    A = np.random.default_rng(0).standard_normal((200, 200)) + 200 * np.eye(200)
-    for _ in range(200):
-        np.linalg.solve(A, np.ones(200))
     return time.perf_counter() - t
 
 
-def machine_scaling() -> float:
-    """Speed-up of two processes running ``_control_work`` at once over one alone
-    (2 × t_alone / t_both): the most any two-process sweep can get here."""
+def _solves_work(n: int = 300) -> float:
+    """rodopt without the sweep: ``n`` warm lone solves of one cantilever point (its NLP
+    built first), BLAS limited to one thread as in a sweep's worker."""
+    from rodopt.analysis.chunks import blas_limit
+    sc = cantilever(2.0)
+    with blas_limit():
+        first = rodopt.solve(sc, N, richardson=RICHARDSON, tol=TOL)
+        t = time.perf_counter()
+        for _ in range(n):
+            rodopt.solve(sc, N, richardson=RICHARDSON, tol=TOL, initial=first)
+    return time.perf_counter() - t
+
+
+def machine_scaling(work=_control_work, n=3_000_000) -> float:
+    """Speed-up of two processes running ``work(n)`` at once over one alone (2 × t_alone
+    / t_both, each process timing itself): what two processes get here for that work."""
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(2) as ex:
-        list(ex.map(_control_work, [10_000, 10_000]))  # start both workers
-        alone = ex.submit(_control_work).result()
-        t = time.perf_counter()
-        list(ex.map(_control_work, [3_000_000, 3_000_000]))
-        both = time.perf_counter() - t
+        list(ex.map(work, [5, 5]))  # start both workers (and import what the work needs)
+        alone = ex.submit(work, n).result()
+        both = max(ex.map(work, [n, n]))
     return 2.0 * alone / both
 
 
@@ -273,7 +284,7 @@ def main() -> None:
 
     # --- 1. one core vs solve_bvp, 2. two workers vs one (interleaved); a repeat during
     # which other jobs took more than 10 % of the machine is logged and not counted
-    one, two, bvp, one_stab, slowdown, single, control = [], [], [], [], [], [], []
+    one, two, bvp, one_stab, slowdown, single, control, solves = [], [], [], [], [], [], [], []
     attempts = 0
     while len(one) < rep and attempts < 4 * rep:
         attempts += 1
@@ -294,9 +305,22 @@ def main() -> None:
             for lst, r in zip((one, two, bvp, one_stab, single, slowdown), (*rates, slow)):
                 lst.append(r)
             control.append(machine_scaling())
-            say(f"repeat {attempts}: the control workload (no rodopt) in 2 processes / 1: {control[-1]:.2f}")
+            solves.append(machine_scaling(_solves_work, 300))
+            say(f"repeat {attempts}: in 2 processes / 1: the control workload (pure Python) {control[-1]:.2f}, "
+                f"300 warm lone solves (no sweep) {solves[-1]:.2f}")
     if not one:
         raise SystemExit("no repeat ran on an idle machine; try again with --wait-idle")
+    long_ratio = []
+    long_alphas = np.linspace(0.1, 10.0, LONG)
+    for _ in range(2 if rep > 1 else 1):
+        idle("a repeat of the long sweep")
+        t1, _ = timed(lambda: rodopt.sweep(cantilever, {"alpha": long_alphas}, N, richardson=RICHARDSON,
+                                           stability=False, tol=TOL, workers=1))
+        t2, _ = timed(lambda: rodopt.sweep(cantilever, {"alpha": long_alphas}, N, richardson=RICHARDSON,
+                                           stability=False, tol=TOL, workers=2))
+        long_ratio.append(t1 / t2)
+        say(f"long sweep ({LONG} points): one core {LONG / t1:.0f}, 2 workers {LONG / t2:.0f} points/s, "
+            f"ratio {t1 / t2:.2f}")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]
     ratio_two = [b / a for a, b in zip(one, two)]
     ratio_single = [a / b for a, b in zip(single, bvp)]
@@ -393,8 +417,12 @@ def main() -> None:
          f"| 2 local workers, points/s | {fmt_range(two)} |",
          f"| 2 workers / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_two, '{:.2f}')} |",
          f"| time of a point in the 2 workers / alone (both cores computing) | {fmt_range(slowdown, '{:.2f}')} |",
-         f"| control: a fixed workload without rodopt, 2 processes / 1 (this machine's own "
+         f"| control: a fixed pure-Python workload, 2 processes / 1 (this machine's own "
          f"two-process scaling) | {fmt_range(control, '{:.2f}')} |",
+         f"| control: 300 warm lone solves of one point (rodopt without the sweep), 2 processes / 1 "
+         f"| {fmt_range(solves, '{:.2f}')} |",
+         f"| a sweep 10× longer ({LONG} points, α 0.1 … 10), 2 workers / 1 (pairwise) "
+         f"| {fmt_range(long_ratio, '{:.2f}')} |",
          f"| Dask LocalCluster, 2 workers × 1 thread, points/s | {fmt_range(dask_r)} |",
          f"| local pool of 2, same runs, points/s | {fmt_range(local_r)} |",
          f"| Dask / local pool (pairwise; target ≥ 0.85) | {fmt_range(ratio_dask, '{:.2f}')} |",
@@ -419,7 +447,8 @@ def main() -> None:
     Path(args.out).write_text("\n".join(L))
     Path(args.out).with_suffix(".json").write_text(json.dumps(
         {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown,
-         "control_scaling": control, "bvp": bvp, "one_stability": one_stab,
+         "control_scaling": control, "solves_scaling": solves, "long_ratio": long_ratio, "bvp": bvp,
+         "one_stability": one_stab,
          "dask": dask_r,
          "local": local_r, "bvp_tol": bvp_tol, "N": N, "ipopt_tol": TOL, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
          "chunks": [[c, res] for c, res in rows], "fits": fits}, indent=1))

@@ -53,9 +53,12 @@ SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.it
 #: default number of points per IPOPT call (the sweep benchmark's knee: 0.36 ms per point
 #: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
 BATCH = 16
-#: the default for 3D (spatial, framed) points, whose cost is their Hessian: a batch's
-#: longer predictions cost iterations, so fewer points per call
-BATCH_3D = 8
+#: the default for 3D (spatial, framed) points: one per call.  A 3D batch is expanded to
+#: SX like any other, and its build is what decides: 2.7 s for 8 points of the 45° bend
+#: at N = 12/24/48 (1.4 s for 4), against ≈ 1 ms a point saved (IPOPT call 2.9 against
+#: 3.5 ms a point at tol 1e-7, ``results/sweep-3d.md``): it pays only for sweeps of
+#: thousands of points per worker, where ``batch=8`` can be asked for
+BATCH_3D = 1
 
 
 def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, **options) -> list:

@@ -138,19 +138,21 @@ def test_bad_input_is_refused():
         rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, batch=1.5)
 
 
-def test_the_sweep_batches_planar_lines_by_16_and_3d_lines_by_8():
+def test_the_sweep_batches_planar_lines_by_default_and_3d_points_only_when_asked():
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
     assert planar["batch"].max() == 16 and planar["success"].all()
 
     def twisted(turns):
         return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
                             end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
-    framed = rodopt.sweep(twisted, {"turns": [0.1, 0.15, 0.2, 0.25, 0.3]}, 10, workers=1, stability=False)
-    # the first two points alone (the secant needs two), the other three in one call
-    assert set(framed["model"]) == {"framed"} and list(framed["batch"]) == [1, 1, 3, 3, 3]
-    assert framed["success"].all()
-    long = rodopt.sweep(twisted, {"turns": np.linspace(0.1, 0.6, 12)}, 10, workers=1, stability=False)
-    assert long["batch"].max() == rodopt.batch.BATCH_3D == 8 and long["success"].all()
+    turns = [0.1, 0.15, 0.2, 0.25, 0.3]
+    framed = rodopt.sweep(twisted, {"turns": turns}, 10, workers=1, stability=False)
+    assert set(framed["model"]) == {"framed"} and set(framed["batch"]) == {1} and framed["success"].all()
+    # asked for: the first two points alone (the secant needs two), the other three in one
+    # call padded to four
+    asked = rodopt.sweep(twisted, {"turns": turns}, 10, workers=1, stability=False, batch=4)
+    assert list(asked["batch"]) == [1, 1, 3, 3, 3] and asked["success"].all()
+    np.testing.assert_allclose(asked["energy"], framed["energy"], rtol=1e-9)
 
 
 def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
