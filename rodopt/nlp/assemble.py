@@ -57,7 +57,7 @@ def stationarity_many(nlp, x: np.ndarray, p: np.ndarray, dLdx: np.ndarray, dLdp:
     ``∇ₓL`` (K, n) and ``∂L/∂p`` (K, n_p); three (K,) arrays."""
     N = nlp.st.N
     g = np.abs(dLdx)
-    if np.isfinite(nlp.lbx).any() or np.isfinite(nlp.ubx).any():
+    if _bound_flags(nlp)[0]:
         g = np.where((x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7), g, 0.0)
     r = g.max(axis=1, initial=0.0) * N
     force = np.maximum(np.abs(p[:, _FORCE_INDEX]).max(axis=1), np.abs(dLdp).max(axis=1, initial=0.0))
@@ -72,8 +72,21 @@ def violation(nlp, x: np.ndarray, g: np.ndarray) -> float:
 
 def violation_many(nlp, x: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``violation`` of K points: ``x`` (K, n), ``g`` (K, m) → (K,)."""
-    viol = np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), axis=1, initial=0.0)
-    return np.maximum(viol, np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), axis=1, initial=0.0))
+    bounded, rows = _bound_flags(nlp)
+    viol = np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), axis=1, initial=0.0) if rows else np.zeros(len(x))
+    if bounded:  # infinite bounds are never violated
+        viol = np.maximum(viol, np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), axis=1, initial=0.0))
+    return viol
+
+
+def _bound_flags(nlp) -> tuple:
+    """Whether ``nlp`` has a finite variable bound, and constraint rows (computed once
+    per NLP: the checks run at every point of a sweep)."""
+    flags = nlp.__dict__.get("_bound_flags")
+    if flags is None:
+        flags = nlp.__dict__["_bound_flags"] = (bool(np.isfinite(nlp.lbx).any() or np.isfinite(nlp.ubx).any()),
+                                                len(nlp.lbg) > 0)
+    return flags
 
 
 def checked_status(status: Status, finite: bool, viol: float,

@@ -161,5 +161,5 @@ def tangents_many(nlp, X: np.ndarray, p: np.ndarray) -> np.ndarray:
 def positions_many(nlp, a: LevelArrays, t: np.ndarray) -> np.ndarray:
     """Nodes (K, N+1, 3) of K points from their first nodes and tangents ``t``."""
     sl = nlp.slices
-    r = a.x[:, sl["length"]] if "length" in sl else np.broadcast_to(nlp.st.edge_fractions(), t.shape[:2])
+    r = a.x[:, sl["length"]] if "length" in sl else nlp.st.edge_fractions()[None]
     return np.concatenate([a.x0[:, None, :], a.x0[:, None, :] + np.cumsum(r[:, :, None] * t, axis=1)], axis=1)
