@@ -45,7 +45,7 @@ from rodopt.nlp.structure import structure_of
 from .result import Result, Solution
 from .scene import Ring, Scene
 from .solve import is_far, solve
-from .validate import integer
+from .validate import flag, integer
 
 #: the keyword options of ``solve`` (``solve_many`` takes the same)
 SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.items()
@@ -54,14 +54,15 @@ SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.it
 #: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
 BATCH = 16
 #: the default for 3D (spatial, framed) points: one per call.  A 3D batch is expanded to
-#: SX like any other, and its build is what decides: 2.7 s for 8 points of the 45° bend
+#: SX like any other, and its build is what decides: 2.3–2.7 s for 8 points of the 45° bend
 #: at N = 12/24/48 (1.4 s for 4), against ≈ 1 ms a point saved (IPOPT call 2.9 against
 #: 3.5 ms a point at tol 1e-7, ``results/sweep-3d.md``): it pays only for sweeps of
 #: thousands of points per worker, where ``batch=8`` can be asked for
 BATCH_3D = 1
 
 
-def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, **options) -> list:
+def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, pad: bool = False,
+               **options) -> list:
     """Solve ``scenes`` (each as ``solve(scene, N, **options)`` would), K = ``batch`` of
     the same structure per IPOPT call.
 
@@ -77,6 +78,12 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         with ``richardson``, a tuple of one predicted ``Solution`` per level).
     batch : int
         Points per IPOPT call (1: every scene alone, as ``solve``).
+    pad : bool
+        Pad a group shorter than ``batch`` (the end of ``scenes``, or a change of
+        structure) to ``batch`` points with copies of its last point, so that one batch
+        NLP serves every group (a sweep's chunks end in remainders of every size, and a
+        batch NLP costs 0.1–3 s to build); the copies' results are dropped.  Default
+        False: a short group is a call of its own size.
     **options
         ``solve``'s keyword options.  Batching needs the default ``graph="mx"``,
         ``jit=False`` and no ``seek``; scenes with self-contact or held far from the origin
@@ -92,6 +99,7 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     if unknown:
         raise ValueError(f"solve_many: unknown option(s) {', '.join(unknown)}; expected options of rodopt.solve")
     batch = integer("batch", batch, minimum=1)
+    flag("pad", pad)
     if isinstance(initial, list):
         if len(initial) != len(scenes):
             raise ValueError(f"initial: expected one start per scene ({len(scenes)}), got {len(initial)}")
@@ -111,13 +119,12 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         if j - i == 1:
             out[i] = solve(scenes[i], N, initial=starts[i], **options)
         else:
-            # a short group is padded to the full K with copies of its last point: one
-            # batch NLP per K serves every group (a build costs 0.1–0.5 s, a copy's share
-            # of the call ~0.2–4 ms), not one per remainder of a chunk
-            idx = list(range(i, j)) + [j - 1] * (batch - (j - i))
+            # padded: one batch NLP per K serves every group (a build costs 0.1–3 s, a
+            # copy's share of the call ~0.2–4 ms), not one per remainder of a chunk
+            idx = list(range(i, j)) + [j - 1] * ((batch - (j - i)) if pad else 0)
             done = _solve_batch([scenes[t] for t in idx], N, [plans[t][1] for t in idx], plans[i][0],
                                 [starts[t] for t in idx], opts, options, real=j - i)
-            if j - i < batch:
+            if len(idx) > j - i:
                 for res in done[:j - i]:
                     res.stats.extra["batch"].update(size=j - i, padded=batch - (j - i))
             out[i:j] = done[:j - i]
@@ -164,7 +171,8 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     build = 0.0 if reused else t1 - t0
     x, lam, ipstats, status = run_solver(bnlp, np.concatenate([b[0] for b in begun]), P, lam0)
     spent = time.perf_counter() - t1
-    timings = [Timing(build / K, spent / K, reused, b[1]) for b in begun]
+    share_of = real or K  # the real points share the call (the copies that pad it are its cost)
+    timings = [Timing(build / share_of, spent / share_of, reused, b[1]) for b in begun]
     out: list = [None] * K
     if not (status.success and np.all(np.isfinite(x))):
         lone = [(k, f"the batch of {K}: {status.name}") for k in range(K)]
@@ -181,7 +189,7 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
                       if levels else assemble(scene, sts[0], base, pk, xk, lk, status, ipstats, timings[k],
                                               post=posts[k]))
         lone = [(k, f"in the batch of {K}: {r.status}") for k, r in enumerate(out) if not r.success]
-    share = (time.perf_counter() - t0) / K
+    share = (time.perf_counter() - t0) / share_of
     for k, res in enumerate(out):
         if res is not None:
             res.stats.wall_seconds = share

@@ -54,14 +54,15 @@ def test_batched_points_match_the_elastica_and_the_points_alone(richardson):
 
 
 def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
-    """Six points at batch = 4: a call of four, then the last two padded with a copy to
-    four (one batch NLP for both calls, not one more for K = 2); the padded points are
-    the points alone, and the copies are not returned."""
+    """Six points at batch = 4 with ``pad=True`` (as a sweep asks): a call of four, then
+    the last two padded with copies to four (one batch NLP for both calls, not one more
+    for K = 2); the padded points are the points alone, and the copies are not
+    returned.  Without ``pad`` the last two are a call of two."""
     from rodopt.nlp.cache import _CACHE, clear_cache
     clear_cache()
     first = rodopt.solve(cantilever(1.0), 20, richardson=3)
     alphas = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6]
-    many = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3)
+    many = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3, pad=True)
     assert len(many) == 6 and all(m.success for m in many)
     assert [m.stats.extra["batch"].get("padded", 0) for m in many] == [0, 0, 0, 0, 2, 2]
     assert [m.stats.extra["batch"]["size"] for m in many] == [4, 4, 4, 4, 2, 2]
@@ -70,6 +71,12 @@ def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
     for a, m in zip(alphas[4:], many[4:]):
         alone = rodopt.solve(cantilever(a), 20, richardson=3, initial=first)
         np.testing.assert_allclose(m.positions, alone.positions, atol=1e-8)
+    # the two real points carry the padded call's time between them
+    call = many[4].stats.extra["batch"]["ipopt_seconds"]
+    assert many[4].stats.solve_seconds + many[5].stats.solve_seconds == pytest.approx(call, rel=1e-9)
+    unpadded = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3)
+    assert [m.stats.extra["batch"].get("padded", 0) for m in unpadded] == [0] * 6
+    assert sorted(k[2] for k in _CACHE if k[0] == "batch" and k[1] == levels) == [2, 4]
 
 
 def test_a_point_that_fails_in_a_batch_is_solved_alone_and_its_neighbours_are_not_poisoned():

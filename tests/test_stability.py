@@ -107,6 +107,8 @@ def test_redundant_active_rows_are_dropped_before_the_shift_invert():
         S._shift_invert(H, A, 4)  # the singular KKT matrix (what a redundant row did)
     B = S._independent_rows(A)
     assert B.shape == (3, n)
+    tiny = sp.csr_matrix(np.vstack([rows[0], rows[1], 1e-12 * rows[2]]))  # independent, whatever the scales
+    assert S._independent_rows(tiny).shape == (3, n)
     w, _ = S._shift_invert(H, B, 4)
     Z = sla.null_space(A.toarray())
     exact = np.linalg.eigvalsh(Z.T @ H.toarray() @ Z)

@@ -22,16 +22,9 @@ import casadi as ca
 import numpy as np
 
 from .build import PostValues
-from .ipopt import bounds_dm, solver_options
+from .ipopt import EXPAND_LIMIT, bounds_dm, solver_options
 from .parameters import param_slices
 from .stack import split_levels
-
-#: the largest batch (variables, K × the point's) whose graph is expanded to CasADi's
-#: scalar SX form: evaluated in the SX virtual machine, the batch's gradient and Hessian
-#: cost about half and a quarter of the MX map's (the 16-point N = 16/32/64 cantilever: IPOPT
-#: call 6.6 → 4.8 ms), for ≈ 0.14 s more build once per sweep worker; larger batches keep
-#: the MX map (their expansion would cost more than it saves)
-EXPAND_LIMIT = 20_000
 
 
 class BatchNLP:
@@ -62,6 +55,10 @@ class BatchNLP:
         X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
         f, g = point.map(K)(ca.reshape(X, n, K), ca.reshape(P, q, K))
         self.n_var, self.n_con = n * K, m * K
+        # expanded to SX up to EXPAND_LIMIT variables (as a reused single NLP is): the batch's
+        # gradient and Hessian then cost about half and a quarter of the MX map's (the
+        # 16-point N = 16/32/64 cantilever: IPOPT call 6.6 → 4.8 ms), for 0.14 s of build
+        # there and 2.3–2.7 s for 8 points of the framed 45° bend
         self.expanded = n * K <= EXPAND_LIMIT
         self.solver = ca.nlpsol("rodopt_batch", "ipopt",
                                 {"x": X, "p": P, "f": ca.sum2(f), "g": ca.reshape(g, m * K, 1)},

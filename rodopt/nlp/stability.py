@@ -211,21 +211,21 @@ def _verdict(nlp, x, p, H1, A1, Z, k: int, tol: float) -> Stability:
         neg = _inertia_negative(H1, A1, -tol)
         try:
             w, V1 = _shift_invert(H1, A1, k)
-        except RuntimeError as exc:  # still singular (too large to reduce densely)
+            method = "shift-invert" if neg is None else "inertia+shift-invert"
+            if neg is None:
+                neg = -1
+            elif neg > 0 and np.sum(w < -tol) < min(neg, k):
+                # negative eigenvalues far from zero: shift below all of them (found by the
+                # inertia count) and take the eigenvalues nearest that shift
+                low = -1.0
+                while (_inertia_negative(H1, A1, low) or 0) > 0 and low > -1e12:
+                    low *= 10.0
+                w, V1 = _shift_invert(H1, A1, k, sigma=low)
+        except RuntimeError as exc:  # a singular KKT matrix (too large to reduce densely), or ARPACK
             return Stability(Verdict.UNKNOWN, np.zeros(0), -1, np.zeros((0, nlp.st.N + 1, 3)),
                              np.zeros((0, nlp.n_var)), "shift-invert",
-                             reason=f"not decided: the reduced KKT matrix is singular ({exc}); "
-                                    "the active constraints may be redundant")
-        method = "shift-invert" if neg is None else "inertia+shift-invert"
-        if neg is None:
-            neg = -1
-        elif neg > 0 and np.sum(w < -tol) < min(neg, k):
-            # negative eigenvalues far from zero: shift below all of them (found by the
-            # inertia count) and take the eigenvalues nearest that shift
-            low = -1.0
-            while (_inertia_negative(H1, A1, low) or 0) > 0 and low > -1e12:
-                low *= 10.0
-            w, V1 = _shift_invert(H1, A1, k, sigma=low)
+                             reason=f"not decided: the shift-invert eigensolve failed ({exc}); the active "
+                                    "constraints may be redundant")
     order = np.argsort(w)
     w, V1 = w[order], V1[:, order]
     vecs = (Z @ V1).T
@@ -240,11 +240,15 @@ def _verdict(nlp, x, p, H1, A1, Z, k: int, tol: float) -> Stability:
 
 def _independent_rows(A: sp.spmatrix) -> sp.spmatrix:
     """The rows of ``A`` less those linearly dependent on the others (a rank-revealing
-    QR of ``Aᵀ``, dense: only up to ``QR_LIMIT`` entries, else ``A`` as it is)."""
+    QR of ``Aᵀ`` with the rows scaled to unit length, dense: only up to ``QR_LIMIT``
+    entries, else ``A`` as it is)."""
     m, n = A.shape
     if m == 0 or m * n > QR_LIMIT:
         return A
-    R, piv = sla.qr(A.toarray().T, mode="r", pivoting=True)
+    Ad = A.toarray()
+    norms = np.linalg.norm(Ad, axis=1)
+    Ad = Ad / np.where(norms > 0.0, norms, 1.0)[:, None]  # the rank of the rows, not of their scales
+    R, piv = sla.qr(Ad.T, mode="r", pivoting=True)
     d = np.abs(np.diag(R))
     rank = int(np.sum(d > 1e-10 * max(float(d[0]), 1e-300)))
     if rank == m:
