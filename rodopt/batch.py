@@ -55,8 +55,8 @@ SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.it
 BATCH = 16
 #: the default for 3D (spatial, framed) points: one per call.  A 3D batch is expanded to
 #: SX like any other, and its build is what decides: 2.3–2.7 s for 8 points of the 45° bend
-#: at N = 12/24/48 (1.4 s for 4), against ≈ 1 ms a point saved (IPOPT call 2.9 against
-#: 3.5 ms a point at tol 1e-7, ``results/sweep-3d.md``): it pays only for sweeps of
+#: at N = 12/24/48 (1.4 s for 4), against ≈ 0.7 ms a point saved (a point 4.2 against
+#: 4.9 ms at tol 1e-7, ``results/sweep-3d.md``): it pays only for sweeps of
 #: thousands of points per worker, where ``batch=8`` can be asked for
 BATCH_3D = 1
 

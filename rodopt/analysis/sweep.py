@@ -480,7 +480,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         (secant, neighbour, default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
         planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
         dominates, and ``rodopt.batch.BATCH_3D`` (1) otherwise (a 3D batch's NLP takes
-        seconds to build, 2.3–2.7 s for 8 points of the 45° bend, against ≈ 1 ms saved a
+        seconds to build, 2.3–2.7 s for 8 points of the 45° bend, against ≈ 0.7 ms saved a
         point; ``results/sweep-3d.md``).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
