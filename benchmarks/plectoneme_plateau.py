@@ -35,7 +35,11 @@ at N = 100 (h = a) and N = 200 (h = a/2: node–node distances then miss the seg
 distance by at most 1 − √(1 − h²/16a²) = 0.8 %).
 
 Run: ``python benchmarks/plectoneme_plateau.py`` (about 3 min on 2 cores); writes
-``results/plectoneme-plateau.md`` (``--out``).
+``results/plectoneme-plateau.md`` (``--out``).  Other scenes: ``--tension``, ``--radius``,
+``--start-turns``, ``--up``/``--down`` (the clamp's turns), ``--step``, ``--jump``, ``--Ns``;
+e.g. the rod of 20 √(B/T) in ``results/plectoneme-plateau-long.md``: ``--tension 400
+--start-turns 2 --up 5 --down 0.6 --jump 0.1 --out /tmp/long.md`` (a stiffer tension
+needs more twist at the plateau, M_p/2πC, so a start with more twist + writhe).
 """
 from __future__ import annotations
 
@@ -163,12 +167,14 @@ def make_scenes(P: np.ndarray, turns: float, T: float = TENSION, a: float = RADI
 
 
 def relaxed_plectoneme(N: int, T: float = TENSION, a: float = RADIUS, C: float = TWISTING,
-                       steps: int = 40):
-    """The plectoneme at ``START_TURNS`` (+ the start's whole turns): (Result, twisted,
-    whole turns, branch of the homotopy, start's twist + writhe)."""
+                       steps: int = 40, start_turns: float = START_TURNS, half_turns: int = 2):
+    """The plectoneme at ``start_turns`` (+ the start's whole turns): (Result, twisted,
+    whole turns, branch of the homotopy, start's twist + writhe).  ``half_turns``: the
+    hand-made ply's (``ply_start``); a stiffer tension (a larger M_p/2πC of twist at the
+    same twist + writhe) needs a larger ``start_turns`` for the writhe of a ply."""
     ref = plectoneme_plateau(T, a, 1.0, C)
-    P = ply_start(1.0, a, ref.theta)
-    homotopy, twisted = make_scenes(P, START_TURNS, T, a, C)
+    P = ply_start(1.0, a, ref.theta, half_turns)
+    homotopy, twisted = make_scenes(P, start_turns, T, a, C)
     opts = dict(ipopt=dict(CONTACT_WARM_START))  # a cold barrier start moves strands through each other
     first = R.solve(homotopy(1.0), N, initial=lambda s: resample(P, s), **opts)
     if not first.success:
@@ -177,23 +183,23 @@ def relaxed_plectoneme(N: int, T: float = TENSION, a: float = RADIUS, C: float =
     if not br.complete:
         raise RuntimeError(f"the relaxation stopped: {br.message}")
     res = br.results[-1]
-    return res, twisted, round(linking(res) - START_TURNS), br, linking(first)
+    return res, twisted, round(linking(res) - start_turns), br, linking(first)
 
 
-def branch_rows(N: int, up: float, down: float, step: float = 0.05, **kw):
+def branch_rows(N: int, up: float, down: float, step: float = 0.05, start_turns: float = START_TURNS, **kw):
     """Rows (Φ, Lk, x_end, M_x, active pairs, E) along the branch from the relaxed
     plectoneme, up to ``up`` and down to ``down`` (values of ``turns``), sorted by Φ,
     and the seconds each part took."""
     t0 = time.perf_counter()
-    res, twisted, whole, _, _ = relaxed_plectoneme(N, **kw)
+    res, twisted, whole, _, _ = relaxed_plectoneme(N, start_turns=start_turns, **kw)
     t1 = time.perf_counter()
     rows, messages = [], []
     for stop, sign in ((up, 1.0), (down, -1.0)):
-        values = np.round(np.arange(START_TURNS, stop + sign * 1e-9, sign * step), 10)
+        values = np.round(np.arange(start_turns, stop + sign * 1e-9, sign * step), 10)
         b = R.continuation(twisted, values, N, initial=res, stability=False, ipopt=dict(CONTACT_WARM_START))
         messages.append(b.message)
         for tn, r in zip(b.parameter, b.results):
-            if sign < 0 and tn == START_TURNS:
+            if sign < 0 and tn == start_turns:
                 continue
             rows.append((tn + whole, linking(r), r.positions[-1, 0], r.reactions["end"].moment[0],
                          int(np.sum(r.contact.pair_forces > 1e-6)), r.energy))
@@ -213,8 +219,19 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "results" / "plectoneme-plateau.md"))
     ap.add_argument("--Ns", default="100,200")
+    ap.add_argument("--tension", type=float, default=TENSION, help="T [B/L²]")
+    ap.add_argument("--radius", type=float, default=RADIUS, help="a [L]; keep h = L/N ≤ a")
+    ap.add_argument("--start-turns", type=float, default=START_TURNS,
+                    help="the clamp's turns of the start (T = 400: 2, for the writhe of a ply)")
+    ap.add_argument("--half-turns", type=int, default=2, help="the hand-made ply's half turns")
+    ap.add_argument("--up", type=float, default=2.0, help="the clamp's turns the branch goes up to")
+    ap.add_argument("--down", type=float, default=-0.6, help="the clamp's turns the branch goes down to")
+    ap.add_argument("--step", type=float, default=0.05, help="turns per continuation step")
+    ap.add_argument("--jump", type=float, default=0.2, help="the relative torque drop where the ply unwinds")
     args = ap.parse_args(argv)
-    ref = plectoneme_plateau(TENSION, RADIUS, 1.0, TWISTING)
+    T, a = args.tension, args.radius
+    default = (T, a) == (TENSION, RADIUS)  # the closing reading is the default scene's
+    ref = plectoneme_plateau(T, a, 1.0, TWISTING)
     load0 = os.getloadavg()
     lines = [
         "# The plectoneme's torque plateau against the uniform ply",
@@ -222,7 +239,7 @@ def main(argv=None) -> None:
         f"Generated by `benchmarks/plectoneme_plateau.py` on {datetime.date.today()} "
         f"({platform.machine()}, {os.cpu_count()} cores, load {load0[0]:.2f} at the start).",
         "",
-        f"Scene: L = B = C = 1, radius a = {RADIUS}, dead tension T = {TENSION:g} B/L² on the far clamp "
+        f"Scene: L = B = C = 1, radius a = {a}, dead tension T = {T:g} B/L² on the far clamp "
         "(sliding along x), rotation Φ (turns) imposed; self-contact.  The start: the relaxation of a "
         "hand-made plectoneme (see the script's docstring).",
         "",
@@ -234,13 +251,15 @@ def main(argv=None) -> None:
     ]
     summary = []
     for N in [int(v) for v in args.Ns.split(",")]:
-        rows, messages, (t_relax, t_branch) = branch_rows(N, up=2.0, down=-0.6)
-        win = plateau_window(rows)
+        rows, messages, (t_relax, t_branch) = branch_rows(N, up=args.up, down=args.down, step=args.step,
+                                                          start_turns=args.start_turns, T=T, a=a,
+                                                          half_turns=args.half_turns)
+        win = plateau_window(rows, args.jump)
         slope = np.polyfit(win[:, 0], win[:, 3], 1)[0]
         short = -np.polyfit(win[:, 0], win[:, 2], 1)[0]
         lo, hi = (100 * (v / ref.torque - 1) for v in (win[:, 3].min(), win[:, 3].max()))
         rate = 100 * (short / ref.shortening_per_turn - 1)
-        lines += [f"## N = {N} (h = {1 / N / RADIUS:.2f} a)", "",
+        lines += [f"## N = {N} (h = {1 / N / a:.2f} a)", "",
                   f"Relaxation {t_relax:.1f} s, branch {t_branch:.1f} s.  Up: {messages[0]}.  "
                   f"Down: {messages[1]}.", "",
                   f"On the plectoneme (Φ = {win[0, 0]:.2f} … {win[-1, 0]:.2f}, above the drop): M from "
@@ -268,13 +287,16 @@ def main(argv=None) -> None:
               "|---:|---:|---:|---:|---:|---:|"]
     lines += [f"| {N} | {lo:.4f} | {lo / ref.torque:.4f} | {med:.4f} | {med / ref.torque:.4f} | {phi:.2f} |"
               for N, lo, med, phi in summary]
-    lines += ["", "The torque on the ply is nearly constant against the twisted rod's 2πC/L per turn, and "
-              "closest to M_p where the ply has just formed and the tails are longest; it rises as the "
-              "ply takes up the rod and the tails (here L − the plectoneme ≈ 0.1–0.4 L) become short "
-              "against √(B/T) = 0.1 L.  The end shortens more slowly than the infinite ply's "
-              "4πa/sin 2θ per turn: part of each added turn goes into the end loop and the junctions, "
-              "which change shape as the tails shorten.  A longer rod (L ≫ √(B/T), more strand turns) "
-              "would be needed for a plateau independent of the rod's ends; this one is 1–2 strand turns.",
+    closing = ("The torque on the ply is nearly constant against the twisted rod's 2πC/L per turn, and "
+               "closest to M_p where the ply has just formed and the tails are longest; it rises as the "
+               "ply takes up the rod and the tails (here L − the plectoneme ≈ 0.1–0.4 L) become short "
+               "against √(B/T) = 0.1 L.  The end shortens more slowly than the infinite ply's "
+               "4πa/sin 2θ per turn: part of each added turn goes into the end loop and the junctions, "
+               "which change shape as the tails shorten.  A longer rod (L ≫ √(B/T), more strand turns) "
+               "would be needed for a plateau independent of the rod's ends; this one is 1–2 strand turns.")
+    if not default:
+        closing = f"√(B/T) = {1 / math.sqrt(T):.3f} L; the reading: results/plectoneme-plateau-long.md."
+    lines += ["", closing,
               "", f"Load at the end: {os.getloadavg()[0]:.2f}.", ""]
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))

@@ -242,3 +242,38 @@ def test_the_clamp_torque_sits_on_the_plateau_of_the_uniform_ply(plectoneme):
     # and the branch is the ply's: its end shortens as Φ grows (rod moved into the ply)
     x = np.array([r.positions[-1, 0] for r in br.results])
     assert np.all(np.diff(x) > 0)  # Φ decreasing: the end moves out
+
+
+LONG_T = 400.0  # L = 20 √(B/T): each tail stays ≥ 3 √(B/T) on Φ = 4 … 5.5
+
+
+def test_on_a_rod_long_against_sqrt_b_over_t_the_torque_is_flat_on_the_plateau():
+    """T = 400 B/L² (L = 20 √(B/T)), a = 0.01 L, N = 100 (h = a), the plectoneme relaxed
+    from a start of two turns and twisted from Φ = 4 to 5.5: each added turn goes into
+    uniform ply (results/plectoneme-plateau-long.md).
+
+    Tolerances.  The torque: the node–node contact gap at h = a (strands up to 3.2 %
+    closer than 2a, M_p ∝ a^½: up to −1.7 %) and the sawtooth of pairs engaging (≈ 1.3 %
+    peak to peak), measured together as the N → 2N change of the median, 1.1–2.4 %, with
+    ≤ 0.6 % left at N = 200 (h² extrapolation of the medians: 1.002 M_p): within 4 %.
+    The slope: the straight rod's is 2πC/L per turn, the sawtooth can tilt a fit by ≈ 0.02
+    of it: below 0.03.  The end shortening per turn: 0.96–0.99 of the infinite ply's
+    4πa/sin 2θ measured at h = a … a/2 (the contact gap shortens the ply's pitch): within
+    10 %."""
+    bm = _benchmark()
+    res, twisted, whole, homotopy, lk0 = bm.relaxed_plectoneme(N_FAST, T=LONG_T, steps=20, start_turns=2.0)
+    values = np.round(np.arange(2.0, 3.5 + 1e-9, 0.1), 10)
+    br = R.continuation(twisted, values, N_FAST, initial=res, stability=False, ipopt=dict(CONTACT_WARM_START))
+    assert br.complete, br.message
+    phi = br.parameter + whole
+    assert phi[0] == pytest.approx(4.0)
+    lk = np.array([linking(r) for r in br.results])
+    assert np.all(np.abs(np.diff(lk - phi)) < 0.05)  # one topology: a passage jumps it by 2
+    ref = plectoneme_plateau(LONG_T, bm.RADIUS, 1.0, bm.TWISTING)
+    M = np.array([r.reactions["end"].moment[0] for r in br.results])
+    assert np.all(np.abs(M / ref.torque - 1) < 0.04), M / ref.torque
+    assert abs(np.polyfit(phi, M, 1)[0]) < 0.03 * 2 * math.pi * bm.TWISTING
+    x = np.array([r.positions[-1, 0] for r in br.results])
+    assert -np.polyfit(phi, x, 1)[0] == pytest.approx(ref.shortening_per_turn, rel=0.10)
+    pairs = [int(np.sum(r.contact.pair_forces > 1e-6)) for r in br.results]
+    assert pairs[0] >= 8 and pairs[-1] > pairs[0]  # a line of contact that grows with the ply
