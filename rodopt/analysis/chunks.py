@@ -82,14 +82,10 @@ def solve_target(target, N: int, options: dict, guess):
     return solve(target, N, **kw)
 
 
-def _secant(prev, last, params: dict, names: tuple, scales: dict):
-    """The secant predictor at ``params`` from two converged points ``(params, Result)``:
-    a ``Solution`` (a tuple of one per level for Richardson results), None if their NLPs
-    differ or the points do not lie on one line through ``params``."""
-    (p0, r0), (p1, r1) = prev, last
-    a, b = (r0.levels or (r0.solution,)), (r1.levels or (r1.solution,))
-    if (len(a) != len(b) or any(u is None or v is None or u.structure != v.structure for u, v in zip(a, b))):
-        return None
+def _line_weight(p0: dict, p1: dict, params: dict, names: tuple, scales: dict):
+    """Where ``params`` lies on the line from ``p0`` to ``p1``, in units of its step
+    (``p1`` at 0, ``p0`` at −1, projected), None if their non-numeric parameters differ
+    or the step is zero."""
     num = den = 0.0
     for k in names:
         if k not in scales:
@@ -98,9 +94,27 @@ def _secant(prev, last, params: dict, names: tuple, scales: dict):
             continue
         d0, d1 = p1[k] - p0[k], params[k] - p1[k]
         num, den = num + d1 * d0, den + d0 * d0
-    if den == 0.0:
+    return None if den == 0.0 else num / den
+
+
+def _levels(res) -> tuple:
+    return res.levels or (res.solution,)
+
+
+def _same_nlps(a: tuple, b: tuple) -> bool:
+    return len(a) == len(b) and all(u is not None and v is not None and u.structure == v.structure
+                                    for u, v in zip(a, b))
+
+
+def _secant(prev, last, params: dict, names: tuple, scales: dict):
+    """The secant predictor at ``params`` from two converged points ``(params, Result)``:
+    a ``Solution`` (a tuple of one per level for Richardson results), None if their NLPs
+    differ or the points do not lie on one line through ``params``."""
+    (p0, r0), (p1, r1) = prev, last
+    a, b = _levels(r0), _levels(r1)
+    w = _line_weight(p0, p1, params, names, scales) if _same_nlps(a, b) else None
+    if w is None:
         return None
-    w = num / den
     for u, v in zip(a, b):  # keep the predicted nodes out of the obstacles (see feasible_step)
         if v.structure.contact or v.structure.self_contact:
             w = feasible_step(v, v.x - u.x, v.p - u.p, w)
@@ -112,25 +126,20 @@ def _quadratic(older, prev, last, params: dict, names: tuple, scales: dict):
     """The quadratic predictor at ``params`` through three converged points ``(params,
     Result)`` of one line (Lagrange extrapolation in the coordinate along the line): its
     error grows like the cube of the distance ahead, the secant's like the square, which
-    matters for a batch predicted up to K points ahead; None where ``_secant`` is."""
+    matters for a batch predicted up to K points ahead; None where ``_secant`` is, or
+    where the oldest point is not on the line with its own NLPs."""
     (pa, ra), (p0, r0), (p1, r1) = older, prev, last
     lin = _secant(prev, last, params, names, scales)
-    if lin is None or _secant(older, last, params, names, scales) is None:
+    A, B, C = _levels(ra), _levels(r0), _levels(r1)
+    sa = _line_weight(p0, p1, pa, names, scales)  # the oldest point's coordinate
+    if lin is None or sa is None or all(pa[k] == p1[k] for k in names if k in scales) or not _same_nlps(A, C):
         return None
-    sa, s, den = 0.0, 0.0, 0.0
-    for k in names:
-        if k in scales:
-            d = p1[k] - p0[k]
-            sa, s, den = sa + (pa[k] - p1[k]) * d, s + (params[k] - p1[k]) * d, den + d * d
-    sa, s = sa / den, s / den  # the last point at 0, the previous at −1
     if not sa < -1.0:
         return lin
+    s = _line_weight(p0, p1, params, names, scales)
     w1 = (s - sa) * (s + 1.0) / (-sa)
     w0 = (s - sa) * s / (1.0 + sa)
     wa = (s + 1.0) * s / ((sa + 1.0) * sa)
-    A, B, C = (ra.levels or (ra.solution,)), (r0.levels or (r0.solution,)), (r1.levels or (r1.solution,))
-    if len(A) != len(C) or any(u.structure != v.structure for u, v in zip(A, C)):
-        return lin
     out = []
     for a, b, c in zip(A, B, C):
         if c.structure.contact or c.structure.self_contact:
