@@ -21,8 +21,9 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
+from . import numeric
 from .build import PostValues
-from .ipopt import EXPAND_LIMIT, bounds_dm, solver_options
+from .ipopt import EXPAND_LIMIT, bounds_arrays, solver_options
 from .parameters import param_slices
 from .stack import split_levels
 
@@ -64,14 +65,14 @@ class BatchNLP:
                                 {"x": X, "p": P, "f": ca.sum2(f), "g": ca.reshape(g, m * K, 1)},
                                 {**solver_options(ipopt), "expand": self.expanded})
         self.post = (base.post.expand() if self.expanded else base.post).map(K)
-        self.bounds = bounds_dm(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
+        self.bounds = bounds_arrays(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """Every point's ``PostValues`` (a list per point of one per level for a stack),
         by one CasADi call; ``x``, ``p``, ``lam_g`` are the flat batch vectors."""
         n, m, q = self.point_sizes
         K = self.K
-        out = np.asarray(self.post(x.reshape(K, n).T, p.reshape(K, q).T, lam_g.reshape(K, m).T))
+        out = numeric.call(self.post, [x, p, lam_g])[0].reshape(K, -1).T  # (rows, K)
         levels = getattr(self.base, "levels", None)
         if levels is None:
             return [PostValues.split(out[:, k], self.base.post_sizes) for k in range(K)]
@@ -96,9 +97,8 @@ def level_arrays(bnlp: BatchNLP, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray
     call of the mapped ``post``."""
     n, m, q = bnlp.point_sizes
     K = bnlp.K
-    X = x.reshape(K, n)
-    out = np.asarray(bnlp.post(X.T, p.reshape(K, q).T, lam_g.reshape(K, m).T))
-    return arrays_of(bnlp.base, X, out)
+    out = numeric.call(bnlp.post, [x, p, lam_g])[0].reshape(K, -1).T  # (rows, K): a column per point
+    return arrays_of(bnlp.base, x.reshape(K, n), out)
 
 
 def arrays_of(base, X: np.ndarray, out: np.ndarray) -> list:

@@ -30,8 +30,9 @@ import numpy as np
 from rodopt.discrete import energy as en
 from rodopt.discrete import geometry
 
+from . import numeric
 from .end_loads import ROTATION_BOUND, end_load_parameters, end_load_work, ghost_frame, lifted_rotation_vector
-from .ipopt import bounds_dm, expand_solver, solver_options
+from .ipopt import bounds_arrays, expand_solver, solver_options
 from .parameters import (
     END_LOAD_SIZE,
     FIXED_SIZE,
@@ -606,7 +607,7 @@ class RodNLP:
         if ipopt is not None:
             self.solver = ca.nlpsol("rodopt", "ipopt", {"x": self.x, "p": p, "f": f, "g": self.g},
                                     solver_options(ipopt))
-            self.bounds = bounds_dm(self.lbx, self.ubx, self.lbg, self.ubg)
+            self.bounds = bounds_arrays(self.lbx, self.ubx, self.lbg, self.ubg)
         self.lam_g = S.sym("lam_g", self.n_con)
         self.lagrangian = f + (ca.dot(self.lam_g, self.g) if self.n_con else 0)
         # everything a Result needs after the solve, in one call: energies, work, first
@@ -668,7 +669,7 @@ class RodNLP:
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> PostValues:
         """Everything a Result needs, by one CasADi call (see ``PostValues``)."""
-        return PostValues.split(np.asarray(self.post(x, p, lam_g)).reshape(-1), self.post_sizes)
+        return PostValues.split(numeric.call(self.post, [x, p, lam_g])[0], self.post_sizes)
 
     def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         """The constraint rows ``g`` at ``x``."""

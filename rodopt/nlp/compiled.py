@@ -42,8 +42,9 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
+from . import numeric
 from .build import PostValues, RodNLP, pack, unpack, variable_layout
-from .ipopt import bounds_dm, solver_options
+from .ipopt import bounds_arrays, solver_options
 from .stack import StackedNLP, split_levels, stack_layout
 from .structure import Structure
 
@@ -174,7 +175,7 @@ class NumericLevel:
         return unpack(self, x, p, x0)
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> PostValues:
-        return PostValues.split(np.asarray(self.post(x, p, lam_g)).reshape(-1), self.post_sizes)
+        return PostValues.split(numeric.call(self.post, [x, p, lam_g])[0], self.post_sizes)
 
     def constraint_values(self, x: np.ndarray, p: np.ndarray) -> np.ndarray:
         return self.post_values(x, p, np.zeros(self.n_con)).g
@@ -202,7 +203,7 @@ class CompiledNLP(NumericLevel):
     def __init__(self, st: Structure, meta: dict, post: ca.Function, graph: str, solver: ca.Function) -> None:
         super().__init__(st, meta, post, graph)
         self.solver = solver
-        self.bounds = bounds_dm(self.lbx, self.ubx, self.lbg, self.ubg)
+        self.bounds = bounds_arrays(self.lbx, self.ubx, self.lbg, self.ubg)
 
 
 class CompiledStack:
@@ -213,7 +214,7 @@ class CompiledStack:
         stack_layout(self, levels)
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
-        return split_levels(self.levels, np.asarray(self.post(x, p, lam_g)).reshape(-1))
+        return split_levels(self.levels, numeric.call(self.post, [x, p, lam_g])[0])
 
 
 def _load(key: str, structures: list, ipopt: dict, graph: str):

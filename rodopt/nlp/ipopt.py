@@ -11,6 +11,7 @@ import numpy as np
 
 from rodopt.validate import finite_scalar, flag
 
+from . import numeric
 from .status import from_ipopt
 from .status import make as make_status
 
@@ -97,9 +98,9 @@ def ipopt_options(tol: float, max_iter: int, verbose: bool, extra: Optional[dict
     return opts
 
 
-def bounds_dm(lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple:
-    """The four bound vectors as CasADi DMs (converted once per NLP, not per call)."""
-    return tuple(ca.DM(b) for b in (lbx, ubx, lbg, ubg))
+def bounds_arrays(lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple:
+    """The four bound vectors as contiguous float arrays (made once per NLP, not per call)."""
+    return tuple(np.ascontiguousarray(b, dtype=float).reshape(-1) for b in (lbx, ubx, lbg, ubg))
 
 
 def run_solver(nlp, x0: np.ndarray, p: np.ndarray, lam_g0: Optional[np.ndarray] = None) -> tuple:
@@ -108,21 +109,18 @@ def run_solver(nlp, x0: np.ndarray, p: np.ndarray, lam_g0: Optional[np.ndarray] 
 
     ``lam_g0``: the constraint multipliers to start from (IPOPT reads them only with
     ``warm_start_init_point = "yes"``).  An IPOPT/CasADi error becomes status ``error``
-    with NaN ``x`` (reported, never a crash of the session).  The positional call skips CasADi's keyword dictionaries
-    (~0.1 ms per solve).
+    with NaN ``x`` (reported, never a crash of the session).  The call goes through a
+    CasADi buffer (``rodopt.nlp.numeric.call``), without CasADi's keyword dictionaries
+    or DM conversions (≈ 0.5 ms for a 16-point batch's vectors).
     """
     lbx, ubx, lbg, ubg = nlp.bounds
-    lam0 = ca.DM() if lam_g0 is None else ca.DM(lam_g0)
-    try:
-        out = nlp.solver.call([ca.DM(x0), ca.DM(p), lbx, ubx, lbg, ubg, ca.DM(), lam0])
+    try:  # through a buffer: no DM conversions (``rodopt.nlp.numeric``); outputs x and lam_g
+        (x, lam), ipstats = numeric.call(nlp.solver, [x0, p, lbx, ubx, lbg, ubg, None, lam_g0], (0, 4), stats=True)
     except RuntimeError as exc:
-        ipstats = nlp.solver.stats()
+        ipstats = getattr(exc, "ipopt_stats", {})
         status = make_status("error", str(exc).splitlines()[0][:200], ipstats.get("return_status", ""))
         return np.full(nlp.n_var, np.nan), np.zeros(nlp.n_con), ipstats, status
-    ipstats = nlp.solver.stats()
-    # outputs: x, f, g, lam_x, lam_g, lam_p (ca.nlpsol_out())
-    return (out[0].full().reshape(-1), out[4].full().reshape(-1), ipstats,
-            from_ipopt(ipstats.get("return_status", "unknown")))
+    return x, lam, ipstats, from_ipopt(ipstats.get("return_status", "unknown"))
 
 
 def guarded_build(make: Callable[[], T]) -> T:

@@ -34,6 +34,7 @@ import numpy as np
 from rodopt.discrete.geometry import frame_twists
 from rodopt.result import Reaction, Result, Solution, Stability, Verdict
 
+from . import numeric
 from .assemble import (
     FEASIBILITY_TOL,
     STATIONARITY_RTOL,
@@ -225,7 +226,7 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     if sts[0].model == "planar" and status.success and np.all(np.isfinite(x)):
         # the common case, vectorised (as a batch of one): checked and combined from one
         # post call; a point it refuses takes the path below, which says why and retries
-        out = np.asarray(stack.post(x, p, lam)).reshape(-1, 1)
+        out = numeric.call(stack.post, [x, p, lam])[0].reshape(-1, 1)
         res = planar_levels([scene], sts, stack, x[None], p[None], lam[None], arrays_of(stack, x[None], out),
                             status, ipstats, [timing])[0]
         if res is not None:

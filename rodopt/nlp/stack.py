@@ -5,8 +5,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from . import numeric
 from .build import PostValues, RodNLP
-from .ipopt import bounds_dm, expand_solver, solver_options
+from .ipopt import bounds_arrays, expand_solver, solver_options
 from .parameters import natural_size, shared_size
 
 
@@ -20,7 +21,7 @@ def stack_layout(stack, levels: list) -> None:
     stack.g_slices = [slice(a, a + b) for a, b in zip(np.cumsum([0] + m[:-1]), m)]
     for name in ("lbx", "ubx", "lbg", "ubg"):
         setattr(stack, name, np.concatenate([getattr(lv, name) for lv in levels]))
-    stack.bounds = bounds_dm(stack.lbx, stack.ubx, stack.lbg, stack.ubg)
+    stack.bounds = bounds_arrays(stack.lbx, stack.ubx, stack.lbg, stack.ubg)
 
 
 def split_levels(levels: list, v: np.ndarray) -> list:
@@ -83,4 +84,4 @@ class StackedNLP:
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """``PostValues`` of every level, by one CasADi call."""
-        return split_levels(self.levels, np.asarray(self.post(x, p, lam_g)).reshape(-1))
+        return split_levels(self.levels, numeric.call(self.post, [x, p, lam_g])[0])
