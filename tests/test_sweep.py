@@ -400,9 +400,13 @@ def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_li
     names, scales = ("alpha", "angle"), {"alpha": 1.0}
     pts = [point(a) for a in (0.1, 0.25, 0.3)]
     exact = point(0.7)[1].solution.x
-    q = _quadratic(*pts, {"alpha": 0.7, "angle": -90}, names, scales)
-    np.testing.assert_allclose(q.x, exact, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(q.p, [0.7], atol=1e-15)
+    ahead = [0.35, 0.7, 1.3]  # a batch: every point predicted at once
+    q = _quadratic(*pts, [{"alpha": a, "angle": -90} for a in ahead], names, scales)
+    assert len(q) == len(ahead)
+    for a, guess in zip(ahead, q):
+        np.testing.assert_allclose(guess.x, point(a)[1].solution.x, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(guess.p, [a], atol=1e-14)
     lin = _secant(pts[1], pts[2], {"alpha": 0.7, "angle": -90}, names, scales)
     assert np.max(np.abs(lin.x - exact)) > 0.1  # the curvature the secant leaves out
-    assert _quadratic(*pts, {"alpha": 0.7, "angle": -120}, names, scales) is None  # not on the line
+    off = [{"alpha": 0.7, "angle": -90}, {"alpha": 0.7, "angle": -120}]
+    assert _quadratic(*pts, off, names, scales) is None  # a point not on the line

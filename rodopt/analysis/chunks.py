@@ -14,7 +14,7 @@ import socket
 import time
 from collections import deque
 from dataclasses import dataclass, replace
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -122,30 +122,31 @@ def _secant(prev, last, params: dict, names: tuple, scales: dict):
     return out if r1.levels else out[0]
 
 
-def _quadratic(older, prev, last, params: dict, names: tuple, scales: dict):
-    """The quadratic predictor at ``params`` through three converged points ``(params,
-    Result)`` of one line (Lagrange extrapolation in the coordinate along the line): its
-    error grows like the cube of the distance ahead, the secant's like the square, which
-    matters for a batch predicted up to K points ahead; None where ``_secant`` is, or
-    where the oldest point is not on the line with its own NLPs."""
+def _quadratic(older, prev, last, group: list, names: tuple, scales: dict) -> Optional[list]:
+    """The quadratic predictor at each parameter dict of ``group`` through three
+    converged points ``(params, Result)`` of one line (Lagrange extrapolation in the
+    coordinate along the line): its error grows like the cube of the distance ahead, the
+    secant's like the square, which matters for a batch predicted up to K points ahead.
+    One guess per point, computed for all of them at once (one (K, 3) weight matrix per
+    level); None where ``_secant`` is None for a point, or where the oldest point is not
+    on the line with its own NLPs; the secant's guesses where the oldest point is not
+    behind the other two, or with contact (the secant's step is kept out of the
+    obstacles, this one is not)."""
     (pa, ra), (p0, r0), (p1, r1) = older, prev, last
-    lin = _secant(prev, last, params, names, scales)
     A, B, C = _levels(ra), _levels(r0), _levels(r1)
+    s = [_line_weight(p0, p1, params, names, scales) for params in group] if _same_nlps(B, C) else [None]
     sa = _line_weight(p0, p1, pa, names, scales)  # the oldest point's coordinate
-    if lin is None or sa is None or all(pa[k] == p1[k] for k in names if k in scales) or not _same_nlps(A, C):
+    if (any(w is None for w in s) or sa is None or all(pa[k] == p1[k] for k in names if k in scales)
+            or not _same_nlps(A, C)):
         return None
-    if not sa < -1.0:
-        return lin
-    s = _line_weight(p0, p1, params, names, scales)
-    w1 = (s - sa) * (s + 1.0) / (-sa)
-    w0 = (s - sa) * s / (1.0 + sa)
-    wa = (s + 1.0) * s / ((sa + 1.0) * sa)
-    out = []
-    for a, b, c in zip(A, B, C):
-        if c.structure.contact or c.structure.self_contact:
-            return lin  # the secant's step is kept out of the obstacles; this one is not
-        out.append(Solution(c.structure, w1 * c.x + w0 * b.x + wa * a.x, w1 * c.p + w0 * b.p + wa * a.p, c.lam_g))
-    return tuple(out) if r1.levels else out[0]
+    if not sa < -1.0 or any(c.structure.contact or c.structure.self_contact for c in C):
+        return [_secant(prev, last, params, names, scales) for params in group]
+    s = np.array(s)
+    W = np.column_stack([(s - sa) * (s + 1.0) / (-sa), (s - sa) * s / (1.0 + sa), (s + 1.0) * s / ((sa + 1.0) * sa)])
+    levels = [(c.structure, W @ np.vstack([c.x, b.x, a.x]), W @ np.vstack([c.p, b.p, a.p]), c.lam_g)
+              for a, b, c in zip(A, B, C)]
+    out = [tuple(Solution(st, X[k], P[k], lam) for st, X, P, lam in levels) for k in range(len(group))]
+    return out if r1.levels else [o[0] for o in out]
 
 
 def _nan_row() -> dict:
@@ -204,9 +205,23 @@ def _register_casadi_openblas(threadpoolctl) -> None:
     _CASADI_BLAS.append(CasadiOpenBLAS)
 
 
+#: the BLAS limit a local pool worker holds for its whole life (``hold_blas_limit``)
+_HELD: list = []
+
+
+def hold_blas_limit() -> None:
+    """One BLAS thread for the rest of this process (a local pool worker's initializer).
+    Entered per chunk instead, the limit cost a forked worker's next solve ≈ 30 ms
+    (OpenBLAS starting again after the fork), and every chunk ≈ 1 ms."""
+    if not _HELD:
+        _HELD.append(blas_limit())  # threadpoolctl applies the limit when it is made
+
+
 def run_chunk(task: ChunkTask) -> list:
     """Solve the points of ``task`` in order (in a worker); one row dict per point, never
     an exception for a point (a failure is a row with its status)."""
+    if _HELD:
+        return _run_points(task)
     with blas_limit():
         return _run_points(task)
 
@@ -257,10 +272,10 @@ def _batch_rows(task: ChunkTask, first: int, group: list, converged: deque, work
             # the line where they exist (the 45° bend, K = 8: 1.19 iterations a point
             # against the secant's 2.02)
             three = len(converged) >= 3 and converged[-3][0] == first - 3 and converged[-3][2] == last[2]
-            guesses = [_quadratic(converged[-3][3:], converged[-2][3:], last[3:], params, task.names, task.scales)
-                       if three else _secant(converged[-2][3:], last[3:], params, task.names, task.scales)
-                       for _, _, params in group]
-            if all(g is not None for g in guesses):
+            params = [p for _, _, p in group]
+            guesses = (_quadratic(converged[-3][3:], converged[-2][3:], last[3:], params, task.names, task.scales)
+                       if three else [_secant(converged[-2][3:], last[3:], q, task.names, task.scales) for q in params])
+            if guesses is not None and all(g is not None for g in guesses):
                 start, kind, source = guesses, "secant", last[1]
     try:
         results = solve_many([c[0] for c in calls], calls[0][1], initial=start, batch=task.batch, pad=True, **kw)

@@ -50,6 +50,8 @@ def _worker_init() -> None:
     point 10–15 % slower in a forked worker than in the driver without this)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     gc.freeze()
+    from .chunks import hold_blas_limit
+    hold_blas_limit()
 
 
 def local_cores() -> int:
