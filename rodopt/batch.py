@@ -36,8 +36,9 @@ from rodopt.nlp.richardson import (
     extrapolated,
     level_failure,
     level_shapes,
+    levels_many,
     levels_start,
-    planar_levels,
+    vectorised,
 )
 from rodopt.nlp.status import make as make_status
 from rodopt.nlp.structure import structure_of
@@ -176,8 +177,8 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     out: list = [None] * K
     if not (status.success and np.all(np.isfinite(x))):
         lone = [(k, f"the batch of {K}: {status.name}") for k in range(K)]
-    elif levels and sts[0].model == "planar":
-        out = planar_levels(scenes, list(sts), base, x.reshape(K, n), P.reshape(K, -1), lam.reshape(K, m),
+    elif levels and vectorised(sts[0]):
+        out = levels_many(scenes, list(sts), base, x.reshape(K, n), P.reshape(K, -1), lam.reshape(K, m),
                             level_arrays(bnlp, x, P, lam), status, ipstats, timings)
         lone = [(k, f"in the batch of {K}: " + ("refused by rodopt's checks" if r is None else r.status))
                 for k, r in enumerate(out) if r is None or not r.success]

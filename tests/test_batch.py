@@ -215,3 +215,56 @@ def test_framed_richardson_points_and_contact_multipliers_in_a_batch():
         alone = rodopt.solve(floor(a), 40)
         assert m.success and m.stats.extra["batch"]["alone"] is None
         np.testing.assert_allclose(m.contact.forces, alone.contact.forces, atol=1e-6)
+
+
+def _framed_scenes():
+    """Framed scenes whose Richardson levels take the vectorised path: twisted clamps,
+    a torque clamp (its rotation a variable), the paper's edge clamps (fixed edges), both, and
+    a naturally curved anisotropic rod under an out-of-plane load (the 45° bend's kind)."""
+    rod = rodopt.Rod(1.0, 1.0, 0.8)
+    yield "twisted clamps", rodopt.Scene(rod, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                                         end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2)), {}
+    yield "torque clamp", rodopt.Scene(rod, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                                       end=rodopt.Clamp((0.95, 0, 0.05), (1, 0, 0), (0, 1, 0), torque=2.0)), {}
+    yield "edge clamps", rodopt.Scene(rod, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                                      end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2)), \
+        {"clamp": "edge"}
+    yield "edge clamps, torque", rodopt.Scene(rod, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                                              end=rodopt.Clamp((0.95, 0, 0.05), (1, 0, 0), (0, 1, 0), torque=2.0)), \
+        {"clamp": "edge"}  # the fixed end edge's director turned by the clamp's rotation
+    curved = rodopt.Rod(1.0, (1.0, 1.3), 0.7, natural_curvature=(0.0, 0.8))
+    yield "curved, anisotropic", rodopt.Scene(curved, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                                              end=rodopt.Free(force=(0.0, 0.0, 1.5))), {}
+
+
+@pytest.mark.parametrize("name, scene, opts", list(_framed_scenes()), ids=[s[0] for s in _framed_scenes()])
+def test_vectorised_framed_levels_give_the_per_point_result(monkeypatch, name, scene, opts):
+    """``levels_many`` (all points' checks and combination at once) gives, for framed
+    levels, the Result of the per-point path (``check_levels``, ``level_shapes``,
+    ``branch_mismatch``, ``extrapolated``) to round-off: the same numbers computed in
+    another order (1e-12 relative; the levels are the same IPOPT point)."""
+    import rodopt.batch as Batch
+    import rodopt.nlp.richardson as Rich
+    taken = []
+    monkeypatch.setattr(Rich, "levels_many", lambda *a: taken.append(1) or Batch.levels_many(*a))
+    fast = rodopt.solve(scene, 8, richardson=3, **opts)
+    assert fast.success and fast.stats.model == "framed" and taken == [1]
+    monkeypatch.setattr(Rich, "vectorised", lambda st: False)
+    slow = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)  # the same levels from the same point
+    again = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
+    monkeypatch.undo()
+    fast2 = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
+    assert slow.success and fast2.success and slow.status == fast2.status
+    for a, b in ((fast2, slow), (slow, again)):
+        np.testing.assert_allclose(a.positions, b.positions, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(a.frames, b.frames, rtol=1e-12, atol=1e-13)
+        for k in ("energy", "bending_energy", "twist_energy"):
+            assert getattr(a, k) == pytest.approx(getattr(b, k), rel=1e-12, abs=1e-13)
+        assert a.reactions.keys() == b.reactions.keys()
+        for r in a.reactions:
+            np.testing.assert_allclose(a.reactions[r].force, b.reactions[r].force, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(a.reactions[r].moment, b.reactions[r].moment, rtol=1e-12, atol=1e-12)
+        ea, eb = a.stats.extra["richardson"], b.stats.extra["richardson"]
+        assert ea["energy_error_estimate"] == pytest.approx(eb["energy_error_estimate"], rel=1e-6, abs=1e-14)
+        assert ea["position_error_estimate"] == pytest.approx(eb["position_error_estimate"], rel=1e-6, abs=1e-14)
+        assert a.stats.max_violation == pytest.approx(b.stats.max_violation, abs=1e-14)

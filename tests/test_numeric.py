@@ -24,20 +24,19 @@ def test_mapped_function_matches_call():
     np.testing.assert_array_equal(out.reshape(4, -1).T, ref)
 
 
-def test_nlpsol_statistics_are_per_call():
+def test_nlpsol_matches_call_and_reports_this_call():
     S = _nlp()
     args = [np.zeros(2), np.array([1.0]), np.full(2, -np.inf), np.full(2, np.inf), np.array([-1.0]),
             np.array([1.0]), None, None]
     ref = S.call([ca.DM() if a is None else ca.DM(a) for a in args])
-    calls = []
     for _ in range(3):
         (x, lam), st = numeric.call(S, args, (0, 4), stats=True)
-        calls.append(st["n_call_nlp_f"])
         assert st["return_status"] == "Solve_Succeeded"
+        assert st["iter_count"] == S.stats()["iter_count"] > 0
+        # a buffer's memory accumulates its counters over calls: they are left out
+        assert not any(k.startswith(numeric.CUMULATIVE) for k in st)
     np.testing.assert_array_equal(x, ref[0].full().ravel())
     np.testing.assert_array_equal(lam, ref[4].full().ravel())
-    # the buffer's memory is reused: its counters are reported as this call's differences
-    assert calls[0] == calls[1] == calls[2] == S.stats()["n_call_nlp_f"] > 0
 
 
 def test_errors():

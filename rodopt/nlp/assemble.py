@@ -217,10 +217,16 @@ def reactions_many(scene: Scene, p: np.ndarray, dLdp: np.ndarray, B: np.ndarray,
     return out
 
 
+#: IPOPT's returns before any iteration (its iteration count is then left uninitialised)
+NO_ITERATION = ("Invalid_Option", "Invalid_Problem_Definition", "Not_Enough_Degrees_Of_Freedom")
+
+
 def iterations(ipstats: dict) -> int:
-    """IPOPT's iteration count (it is left uninitialised when IPOPT stops before its first
-    evaluation, e.g. on Invalid_Option)."""
-    return int(ipstats.get("iter_count", 0)) if ipstats.get("n_call_nlp_f", 1) else 0
+    """IPOPT's iteration count (0 when IPOPT stops before its first iteration, e.g. on
+    Invalid_Option, where it is left uninitialised)."""
+    if ipstats.get("return_status") in NO_ITERATION or not ipstats.get("n_call_nlp_f", 1):
+        return 0
+    return max(0, int(ipstats.get("iter_count", 0)))
 
 
 @dataclass(frozen=True)

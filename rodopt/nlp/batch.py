@@ -21,6 +21,8 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
+from rodopt.discrete.geometry import cross
+
 from . import numeric
 from .build import PostValues
 from .ipopt import EXPAND_LIMIT, bounds_arrays, solver_options
@@ -153,6 +155,33 @@ def tangents_many(nlp, X: np.ndarray, p: np.ndarray) -> np.ndarray:
     if hi < N:
         t[:, -1] = p[:, ps["tan_e"]]
     return t
+
+
+def spins_many(nlp, X: np.ndarray) -> np.ndarray:
+    """The torque clamps' rotations (K, 2) (start, end; 0 where there is none) of K points
+    of a level ``nlp``, as ``RodNLP.unpack`` reads them."""
+    sl = nlp.slices
+    out = np.zeros((len(X), 2))
+    for k, tag in enumerate("se"):
+        if f"spin_{tag}" in sl:
+            out[:, k] = X[:, sl[f"spin_{tag}"]][:, 0]
+    return out
+
+
+def directors_many(nlp, X: np.ndarray, p: np.ndarray, spin: np.ndarray) -> np.ndarray:
+    """The directors d2 (K, N, 3) of K points of a framed level ``nlp`` (as
+    ``RodNLP.unpack``: an edge clamp's fixed edge carries its director turned by its
+    spin); ``X`` (K, n), ``p`` (K, n_p), ``spin`` (K, 2) from ``spins_many``."""
+    st, sl, N = nlp.st, nlp.slices, nlp.st.N
+    lo, hi = st.free_range
+    ps = param_slices()
+    d2 = np.empty((len(X), N, 3))
+    d2[:, lo:hi] = X[:, sl["director"]].reshape(len(X), -1, 3)
+    for k, tag, fixed in ((0, "s", lo), (N - 1, "e", hi < N)):
+        if fixed:
+            t, n, a = p[:, ps[f"tan_{tag}"]], p[:, ps[f"nor_{tag}"]], spin[:, 0 if tag == "s" else 1, None]
+            d2[:, k] = np.cos(a) * n + np.sin(a) * cross(t, n)
+    return d2
 
 
 def positions_many(nlp, a: LevelArrays, t: np.ndarray) -> np.ndarray:

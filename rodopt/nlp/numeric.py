@@ -6,8 +6,8 @@ every result back, element by element through SWIG: ≈ 235 µs to convert a vec
 iteration of a small batch.  ``Function.buffer()`` evaluates on memory the caller
 owns (≈ 2 µs a call); ``call`` wraps it.  A buffer is made per call (≈ 6 µs), so that
 two threads calling one Function never share its memory, and IPOPT's statistics are
-read from that call's own buffer (its counters and timers as differences, see
-``_this_call``).
+read from that call's own buffer (without the counters and timers, which a buffer
+accumulates, see ``_this_call``).
 """
 from __future__ import annotations
 
@@ -84,29 +84,26 @@ def call(fn: ca.Function, args: Sequence[Optional[np.ndarray]], outputs: Optiona
         r = np.empty(nout[i])
         buf.set_res(i, memoryview(r))
         out.append(r)
-    before = _stats(buf) if stats else {}
     try:
         evaluate()
     except RuntimeError as exc:
         if stats:
-            exc.ipopt_stats = _this_call(_stats(buf), before)
+            exc.ipopt_stats = _this_call(buf)
         raise
-    return (out, _this_call(_stats(buf), before)) if stats else out
+    return (out, _this_call(buf)) if stats else out
 
 
-def _stats(buf) -> dict:
+#: statistics that a buffer's memory accumulates over its calls (``Function.call`` resets
+#: them, a buffer's evaluation does not)
+CUMULATIVE = ("n_call_", "t_proc_", "t_wall_")
+
+
+def _this_call(buf) -> dict:
+    """The statistics of the call just made, without the counters and timers that
+    accumulate over the memory's calls (``CUMULATIVE``; a difference would need a second
+    ``stats()``, ≈ 50 µs with IPOPT's iteration history)."""
     try:
-        return buf.stats()
-    except RuntimeError:  # no statistics before a memory's first evaluation
+        st = buf.stats()
+    except RuntimeError:  # no statistics: the evaluation stopped before it began
         return {}
-
-
-def _this_call(after: dict, before: dict) -> dict:
-    """The statistics of one evaluation: a buffer's memory is reused from call to call
-    and, unlike ``Function.call``, its evaluation does not reset the counters and timers
-    (``n_call_*``, ``t_proc_*``, ``t_wall_*``), so this call's are the differences."""
-    out = dict(after)
-    for k, v in before.items():
-        if k.startswith(("n_call_", "t_proc_", "t_wall_")) and isinstance(v, (int, float)) and k in out:
-            out[k] = out[k] - v
-    return out
+    return {k: v for k, v in st.items() if not k.startswith(CUMULATIVE)}

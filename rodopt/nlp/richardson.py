@@ -31,7 +31,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from rodopt.discrete.geometry import frame_twists
+from rodopt.discrete.geometry import frame_twist, frame_twists
 from rodopt.result import Reaction, Result, Solution, Stability, Verdict
 
 from . import numeric
@@ -51,7 +51,7 @@ from .assemble import (
     stationarity_many,
     violation_many,
 )
-from .batch import angles_many, arrays_of, positions_many, tangents_many
+from .batch import angles_many, arrays_of, directors_many, positions_many, spins_many, tangents_many
 from .cache import get_stacked
 from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
 from .ipopt import guarded_build, run_solver
@@ -223,11 +223,11 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     solved = run(x0)
     x, lam, ipstats, spent, status = solved
     timing = Timing(build, spent, reused, warm)
-    if sts[0].model == "planar" and status.success and np.all(np.isfinite(x)):
+    if vectorised(sts[0]) and status.success and np.all(np.isfinite(x)):
         # the common case, vectorised (as a batch of one): checked and combined from one
         # post call; a point it refuses takes the path below, which says why and retries
         out = numeric.call(stack.post, [x, p, lam])[0].reshape(-1, 1)
-        res = planar_levels([scene], sts, stack, x[None], p[None], lam[None], arrays_of(stack, x[None], out),
+        res = levels_many([scene], sts, stack, x[None], p[None], lam[None], arrays_of(stack, x[None], out),
                             status, ipstats, [timing])[0]
         if res is not None:
             return res
@@ -370,19 +370,29 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
     return out
 
 
-def planar_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, arrays: list,
-                  status, ipstats: dict, timings: list) -> list:
-    """The Richardson Results of K planar points of the levels ``sts`` (``stack``: their
-    ``StackedNLP``), checked and combined for all K at once: the same tests as
-    ``check_levels`` (finite, feasible, stationary in rodopt's scaling) and
+def vectorised(st) -> bool:
+    """Whether the levels of structure ``st`` are checked and combined for all points at
+    once (``levels_many``): the planar and the framed models, whose nodes and frames come
+    from the variables and the clamps alone (the spatial model's Bishop frames are
+    transported edge by edge), without an end load's rotation (its own check,
+    ``rotation_failure``)."""
+    return st.model == "planar" or (st.model == "framed" and not st.end_load)
+
+
+def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, arrays: list,
+                status, ipstats: dict, timings: list) -> list:
+    """The Richardson Results of K points of the levels ``sts`` (``stack``: their
+    ``StackedNLP``; ``vectorised(sts[0])``), checked and combined for all K at once: the
+    same tests as ``check_levels`` (finite, feasible, stationary in rodopt's scaling) and
     ``branch_mismatch`` (one branch), then ``richardson_results``.  ``x`` (K, n), ``p``
     (K, n_p), ``lam`` (K, m) the stacked NLP points, ``arrays`` their ``LevelArrays``
     (``rodopt.nlp.batch.arrays_of``).  None for a point a check refuses: the caller says
     why (``check_levels``) or solves it alone."""
     K = len(scenes)
+    framed = sts[0].model == "framed"
     ok = np.ones(K, dtype=bool)
     viol = np.zeros(K)
-    t, X = [], []
+    X, psi, frames0, spin0 = [], [], None, None
     for lv, a in zip(stack.levels, arrays):
         v = violation_many(lv, a.x, a.g)
         finite = (np.isfinite(a.x).all(axis=1) & np.isfinite(a.bending + a.twist + a.work)
@@ -390,10 +400,19 @@ def planar_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, 
         r, force, roundoff = stationarity_many(lv, a.x, p, a.dLdx, a.dLdp)
         ok &= finite & (v <= FEASIBILITY_TOL) & (r <= STATIONARITY_RTOL * force + roundoff)
         viol = np.maximum(viol, v)
-        t.append(tangents_many(lv, a.x, p))
-        X.append(positions_many(lv, a, t[-1]))
+        t = tangents_many(lv, a.x, p)
+        X.append(positions_many(lv, a, t))
+        psi.append(turning_many(t))
+        if framed:  # frames as frames_of makes them, and the twist in the resolution ψ
+            spin = spins_many(lv, a.x)
+            fr = orthonormal_frames(t, directors_many(lv, a.x, p, spin))
+            if t.shape[1] > 1:
+                tw = frame_twist(fr[:, :-1, :, 0], fr[:, :-1, :, 1], fr[:, 1:, :, 0], fr[:, 1:, :, 1])
+                psi[-1] = np.maximum(psi[-1], np.abs(tw).max(axis=1))
+            if frames0 is None:
+                frames0, spin0 = fr, spin
     energies = [(a.bending, a.twist, a.work) for a in arrays]
-    for gap in branch_gaps(X, [turning_many(tk) for tk in t], energies):  # one branch, as branch_mismatch
+    for gap in branch_gaps(X, psi, energies):  # one branch, as branch_mismatch
         ok &= gap[0]
     out: list = [None] * K
     ok = np.flatnonzero(ok)
@@ -402,10 +421,10 @@ def planar_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, 
     Xr, dX = combine([Y[ok, :: 2**k] for k, Y in enumerate(X)])
     E = [combine([getattr(a, name)[ok] for a in arrays]) for name in ("bending", "twist", "work")]
     Dr, dD = combine([a.dLdp[ok] for a in arrays])
-    theta0 = angles_many(stack.levels[0], arrays[0].x[ok], p[ok])
+    theta0 = None if framed else angles_many(stack.levels[0], arrays[0].x[ok], p[ok])
     done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status,
-                              Levels(Xr, dX, *E, Dr, dD), theta0, None, None, viol[ok], ipstats,
-                              [timings[k] for k in ok])
+                              Levels(Xr, dX, *E, Dr, dD), theta0, frames0[ok, :, :, 1] if framed else None,
+                              spin0[ok] if framed else None, viol[ok], ipstats, [timings[k] for k in ok])
     for k, res in zip(ok, done):
         out[k] = res
     return out
