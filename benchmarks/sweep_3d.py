@@ -45,6 +45,7 @@ import sys
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import solve_bvp
 from sweep_scaling import fmt_range, logger, machine, timed_own, wait_idle  # benchmarks/, the script's folder
@@ -156,14 +157,19 @@ def profile_point(N: int, opts: dict, loads) -> dict:
     pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(12)
     stats = pstats.Stats(pr).stats
     total = sum(v[2] for v in stats.values())
-    casadi_call = sum(v[2] for k, v in stats.items() if k[2] == "<built-in method casadi._casadi.Function_call>")
+    casadi_call = sum(v[3] for k, v in stats.items() if k[0].endswith("numeric.py") and k[2] == "call")
     r = opts.get("richardson") or 1
     n_all = N * (2 ** r - 1)
     one = {k: v for k, v in opts.items() if k != "richardson"}
     p1 = rodopt.solve(bend(a), n_all, **one)
     rodopt.solve(bend(b), n_all, initial=p1, **one)
     r1 = rodopt.solve(bend(b), n_all, initial=p1, **one)
-    st = r1.solution.nlp.solver.stats()
+    # rodopt calls IPOPT through a buffer, whose counters and timers accumulate: the same
+    # warm call again through Function.call, which resets them, for this call's timers
+    nlp, (lbx, ubx, lbg, ubg) = r1.solution.nlp, r1.solution.nlp.bounds
+    nlp.solver.call([ca.DM(p1.solution.x), ca.DM(r1.solution.p), *(ca.DM(b) for b in (lbx, ubx, lbg, ubg)),
+                     ca.DM(), ca.DM()])
+    st = nlp.solver.stats()
     timers = {k[len("t_wall_"):]: {"ms": 1e3 * v, "calls": int(st.get("n_call_" + k[len("t_wall_"):], 0))}
               for k, v in st.items() if k.startswith("t_wall_") and v > 0}
     return {"setting": label(N, opts), "wall_ms": 1e3 * statistics.median(walls),
@@ -344,8 +350,8 @@ def main() -> None:
            "Profiled as `rodopt.solve` from the previous load's result, one point per IPOPT call.  "
            f"A warm point: {prof['wall_ms']:.1f} ms (median of 20), {prof['iterations']} IPOPT iterations, "
            f"the IPOPT call {prof['ipopt_ms']:.1f} ms; {100 * prof['casadi_call_share']:.0f} % of the "
-           "profiled time is inside CasADi's `Function.call` (the IPOPT call and the fused post-processing "
-           "evaluation), the rest is rodopt's own Python.", "",
+           "profiled time is inside CasADi's evaluations (`rodopt.nlp.numeric.call`: the IPOPT call and "
+           "the post-processing), the rest is rodopt's own Python.", "",
            f"CasADi's timers of IPOPT's callbacks on the one-level NLP with as many edges as the levels "
            f"together (N = {one['N']}, {one['variables']} variables, {one['constraints']} constraints, "
            f"{one['iterations']} iterations, IPOPT call {one['solve_ms']:.1f} ms):", "",

@@ -7,6 +7,7 @@ in ``docs/architecture.md``; this file is the public face.
 """
 from .analysis.arclength import arclength_continuation
 from .analysis.continuation import Branch, CriticalPoint, continuation, critical_parameter, critical_point
+from .analysis.executors import LocalPool
 from .analysis.sweep import sweep
 from .batch import solve_many
 from .discrete.energy import DiscreteEnergy, discrete_energy
@@ -24,6 +25,6 @@ __all__ = [
     "discrete_energy", "DiscreteEnergy",
     "problem", "problem_names", "Problem", "compare", "Comparison",
     "continuation", "arclength_continuation", "critical_parameter", "critical_point", "Branch", "CriticalPoint",
-    "sweep",
+    "sweep", "LocalPool",
 ]
 __version__ = "0.1.0"

@@ -253,6 +253,37 @@ def test_killed_local_worker_leaves_its_chunk_retried(tmp_path):
     assert len(pd.read_csv(tmp_path / "k.csv")) == 24
 
 
+def test_a_local_pool_serves_several_sweeps_and_survives_a_killed_worker(tmp_path):
+    """``workers=LocalPool(2)``: the same two processes run two sweeps (kept between them,
+    stopped when the pool closes), each table equal to the one computed in this process;
+    a worker killed in the second sweep leaves its chunk retried on a replaced pool, and
+    an interrupted sweep stops the pool's workers, which the pool then starts again."""
+    alphas = np.linspace(0.5, 6.0, 24)
+    alone = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=1, stability=False)
+    with pytest.raises(ValueError, match="workers must be an integer >= 2"):
+        rodopt.LocalPool(1)
+    marker = tmp_path / "killed"
+    with rodopt.LocalPool(2) as pool:
+        first = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
+        second = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
+        assert len(multiprocessing.active_children()) == 2  # kept for the next sweep
+        assert set(first["worker"]) == set(second["worker"]) and first["worker"].nunique() == 2
+        for df in (first, second):  # warm starts cross chunks differently: second order holds either way
+            np.testing.assert_allclose(df["tip_y"], alone["tip_y"], atol=1e-7)
+        make = functools.partial(killer, str(marker), os.getpid(), float(alphas[13]))
+        third = rodopt.sweep(make, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
+        assert marker.exists() and third.attrs["complete"] and len(third) == 24 and third["success"].all()
+        assert not set(third["worker"]) <= set(second["worker"])  # a new pool took over
+
+        def stop(done, total):
+            raise KeyboardInterrupt
+        rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False, progress=stop)
+        assert multiprocessing.active_children() == []
+        again = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
+        assert again.attrs["complete"] and again["success"].all()
+    assert multiprocessing.active_children() == []
+
+
 def test_killed_dask_worker_on_a_local_cluster(tmp_path):
     """A real ``distributed.LocalCluster`` of 2 worker processes; one is killed (os._exit)
     while it runs a chunk: the chunk is run again, the table complete, no duplicates."""

@@ -2,8 +2,9 @@
 (``concurrent.futures.ProcessPoolExecutor``), or on a Dask cluster (a
 ``distributed.Client``'s ``concurrent.futures`` executor).  All three are driven
 through the ``concurrent.futures`` interface; this module only opens them, tells a lost
-worker from an error, and closes them.  Nothing here is imported by ``import rodopt``:
-``concurrent.futures.process`` and ``distributed`` load when a sweep opens a runner.
+worker from an error, and closes them, or lends them (``LocalPool``: local processes
+kept for several sweeps).  ``concurrent.futures.process`` and ``distributed`` load when
+a sweep opens a runner, not at ``import rodopt``.
 
 A pool of local processes is created with the platform's default start method (fork on
 Linux with Python < 3.14): the workers inherit the NLPs the sweep's driver has built
@@ -54,6 +55,70 @@ def _worker_init() -> None:
     hold_blas_limit()
 
 
+class LocalPool:
+    """Local worker processes kept for several sweeps: ``sweep(..., workers=pool)``.
+
+    A sweep given ``workers=K`` starts its own pool and stops it at the end.  Each of its
+    workers then pays for its fork once: the first chunk of a worker ran 3× slower on
+    this project's 2-core VM (≈ 0.1 s a worker: the inherited memory copied page by page
+    as it is first written), a quarter of a 1000-point planar sweep.  A ``LocalPool``
+    pays that once for all the sweeps it runs, and its workers keep the NLPs they built
+    or inherited.
+
+    The workers are forked when the first sweep submits its first chunk (after that
+    sweep has built its NLPs, which they inherit) and see this process as it was then:
+    a ``make_scene`` defined later in ``__main__`` (a notebook) is not found in them —
+    make the pool after defining the functions it will run.  NLPs of a structure the
+    first sweep did not build are built by each worker for itself.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Processes (default: every core this process may use), at least 2.
+
+    Examples
+    --------
+    >>> with rodopt.LocalPool(2) as pool:                        # doctest: +SKIP
+    ...     a = rodopt.sweep(make, {"alpha": np.linspace(0.1, 10, 1000)}, 16, workers=pool)
+    ...     b = rodopt.sweep(make, {"alpha": np.linspace(10, 20, 1000)}, 16, workers=pool)
+    """
+
+    def __init__(self, workers: Optional[int] = None) -> None:
+        workers = local_cores() if workers is None else workers
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 2:
+            raise ValueError(f"LocalPool: workers must be an integer >= 2, got {workers!r}")
+        self.workers = workers
+        self._executor: Optional[cf.ProcessPoolExecutor] = None
+
+    @property
+    def executor(self) -> cf.ProcessPoolExecutor:
+        """The pool's executor; a new one if it was closed or broken (a killed worker, an
+        interrupted sweep)."""
+        ex = self._executor
+        if ex is None or getattr(ex, "_broken", False) or getattr(ex, "_shutdown_thread", False):
+            self._executor = ex = cf.ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init)
+        return ex
+
+    def replace(self) -> cf.ProcessPoolExecutor:
+        """A new executor in place of a broken one."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
+        return self.executor
+
+    def close(self) -> None:
+        """Stop the workers."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=True)
+            self._executor = None
+
+    def __enter__(self) -> "LocalPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def local_cores() -> int:
     """The cores this process may run on."""
     try:
@@ -86,8 +151,10 @@ class Runner:
     """
 
     def __init__(self, kind: str, workers: int, make: Callable[[], cf.Executor],
-                 close: Optional[Callable[[], None]] = None, description: str = "") -> None:
+                 close: Optional[Callable[[], None]] = None, description: str = "",
+                 owned: bool = True, replace: Optional[Callable[[], cf.Executor]] = None) -> None:
         self.kind, self.workers, self._make, self._close = kind, workers, make, close
+        self._owned, self._replace = owned, replace or make
         self.window = 1 if kind == "inline" else QUEUED_PER_WORKER * workers
         self.generation = 0
         self.task_seconds = TASK_SECONDS[kind]
@@ -104,8 +171,9 @@ class Runner:
         from concurrent.futures.process import BrokenProcessPool
         if isinstance(exc, BrokenProcessPool):
             if generation == self.generation:
-                self.executor.shutdown(wait=False, cancel_futures=True)
-                self.executor = self._make()
+                if self._owned:
+                    self.executor.shutdown(wait=False, cancel_futures=True)
+                self.executor = self._replace()
                 self.generation += 1
             return True
         return type(exc).__name__ in ("KilledWorker", "CommClosedError", "CancelledError")
@@ -130,7 +198,8 @@ class Runner:
             ex.shutdown(wait=False)
 
     def close(self) -> None:
-        self.executor.shutdown(wait=True)
+        if self._owned:  # a LocalPool's executor stays for its next sweep
+            self.executor.shutdown(wait=True)
         self.close_client()
 
     def close_client(self) -> None:
@@ -164,9 +233,9 @@ def open_runner(workers: Optional[int] = None, scheduler=None) -> Runner:
 
     Parameters
     ----------
-    workers : int, optional
+    workers : int or LocalPool, optional
         Local worker processes (default: every core this process may use); 1 runs in
-        this process.
+        this process; a ``LocalPool`` lends its processes (kept after the sweep).
     scheduler : str or distributed.Client, optional
         A Dask scheduler's address (``"tcp://host:8786"``; the client is closed with the
         runner) or a ``Client`` (left open).  Excludes ``workers``.
@@ -175,6 +244,9 @@ def open_runner(workers: Optional[int] = None, scheduler=None) -> Runner:
         if workers is not None:
             raise ValueError("give workers (local processes) or scheduler (Dask), not both")
         return _dask_runner(scheduler)
+    if isinstance(workers, LocalPool):
+        return Runner("processes", workers.workers, lambda: workers.executor, owned=False,
+                      replace=workers.replace, description=f"{workers.workers} local processes (a LocalPool)")
     if workers is None:
         workers = local_cores()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
