@@ -8,7 +8,9 @@ Measured, each as interleaved repeats in one process (this machine's speed drift
    per IPOPT call, the default, and 1) against a warm-started
    ``scipy.integrate.solve_bvp`` loop at equal error (each α started from the previous
    α's mesh and solution; its tolerance the largest of a ladder that meets 1e-6);
-2. 2 local worker processes against 1 (target ≥ 1.8×);
+2. 2 local worker processes against 1 (target ≥ 1.8×): a pool started for each sweep
+   (``workers=2``) and a ``rodopt.LocalPool(2)`` kept between the sweeps (its workers
+   fork once);
 3. a Dask ``LocalCluster`` with 2 single-threaded worker processes against the local
    pool of 2 (target: within 15 %), the cluster started beforehand;
 4. Dask's and the local pool's overhead per task against the chunk size (cold starts at
@@ -285,6 +287,10 @@ def main() -> None:
     # --- 1. one core vs solve_bvp, 2. two workers vs one (interleaved); a repeat during
     # which other jobs took more than 10 % of the machine is logged and not counted
     one, two, bvp, one_stab, slowdown, single, control, solves = [], [], [], [], [], [], [], []
+    kept = []  # 2 workers of a LocalPool kept between the sweeps (forked at its first sweep, here)
+    pool = rodopt.LocalPool(2)
+    t_pool_first, _ = timed(lambda: run_sweep(workers=pool))
+    say(f"LocalPool(2): its first sweep {1000 / t_pool_first:.0f} points/s (the workers forked)")
     attempts = 0
     while len(one) < rep and attempts < 4 * rep:
         attempts += 1
@@ -293,16 +299,17 @@ def main() -> None:
                 timed_own(lambda: bvp_loop(ALPHAS, bvp_tol)),
                 timed_own(lambda: rodopt.sweep(cantilever, {"alpha": ALPHAS[:STABILITY_POINTS]}, N,
                                                richardson=RICHARDSON, workers=1, tol=TOL)),
-                timed_own(lambda: run_sweep(workers=1, batch=1))]
+                timed_own(lambda: run_sweep(workers=1, batch=1)), timed_own(lambda: run_sweep(workers=pool))]
         ext = max(r[1] for r in runs)
-        rates = [n / r[0] for n, r in zip((1000, 1000, 1000, STABILITY_POINTS, 1000), runs)]
+        rates = [n / r[0] for n, r in zip((1000, 1000, 1000, STABILITY_POINTS, 1000, 1000), runs)]
         slow = float(runs[1][2]["seconds"].mean() / runs[0][2]["seconds"].mean())  # a point, 2 workers vs 1
         say(f"repeat {attempts}: one core {rates[0]:.0f}, 2 workers {rates[1]:.0f}, solve_bvp {rates[2]:.0f}, "
-            f"one core with stability {rates[3]:.0f}, one core one point per call {rates[4]:.0f} points/s; "
+            f"one core with stability {rates[3]:.0f}, one core one point per call {rates[4]:.0f}, "
+            f"2 workers of a kept LocalPool {rates[5]:.0f} points/s; "
             f"other jobs took up to {100 * ext:.0f} % of the "
             f"machine{' — not counted' if ext > 0.10 else ''}; a point took {slow:.2f}× as long in the 2 workers")
         if ext <= 0.10:
-            for lst, r in zip((one, two, bvp, one_stab, single, slowdown), (*rates, slow)):
+            for lst, r in zip((one, two, bvp, one_stab, single, kept, slowdown), (*rates, slow)):
                 lst.append(r)
             control.append(machine_scaling())
             solves.append(machine_scaling(_solves_work, 300))
@@ -323,6 +330,7 @@ def main() -> None:
             f"ratio {t1 / t2:.2f}")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]
     ratio_two = [b / a for a, b in zip(one, two)]
+    ratio_kept = [b / a for a, b in zip(one, kept)]
     ratio_single = [a / b for a, b in zip(single, bvp)]
     gain = [a / b for a, b in zip(one, single)]
     say(f"one core: {fmt_range(one)} points/s; solve_bvp loop {fmt_range(bvp)} points/s; "
@@ -339,21 +347,25 @@ def main() -> None:
         t_cold, _ = timed(lambda: run_sweep(scheduler=client))
         say(f"LocalCluster(2 workers) started in {t_cluster:.1f} s; first sweep (workers build the NLP) "
             f"{1000 / t_cold:.0f} points/s")
-        dask_r, local_r = [], []
+        dask_r, local_r, kept_r = [], [], []
         attempts = 0
         while len(dask_r) < rep and attempts < 4 * rep:
             attempts += 1
             idle("a repeat of Dask vs local")
-            runs = [timed_own(lambda: run_sweep(scheduler=client)), timed_own(lambda: run_sweep(workers=2))]
+            runs = [timed_own(lambda: run_sweep(scheduler=client)), timed_own(lambda: run_sweep(workers=2)),
+                    timed_own(lambda: run_sweep(workers=pool))]
             ext = max(r[1] for r in runs)
-            say(f"repeat {attempts}: Dask {1000 / runs[0][0]:.0f}, local pool {1000 / runs[1][0]:.0f} points/s; "
+            say(f"repeat {attempts}: Dask {1000 / runs[0][0]:.0f}, local pool {1000 / runs[1][0]:.0f}, "
+                f"kept LocalPool {1000 / runs[2][0]:.0f} points/s; "
                 f"other jobs took up to {100 * ext:.0f} % of the machine{' — not counted' if ext > 0.10 else ''}")
             if ext <= 0.10:
                 dask_r.append(1000 / runs[0][0])
                 local_r.append(1000 / runs[1][0])
+                kept_r.append(1000 / runs[2][0])
         if not dask_r:
             raise SystemExit("no Dask repeat ran on an idle machine; try again with --wait-idle")
         ratio_dask = [a / b for a, b in zip(dask_r, local_r)]
+        ratio_dask_kept = [a / b for a, b in zip(dask_r, kept_r)]
         say(f"Dask: {fmt_range(dask_r)} points/s; local pool {fmt_range(local_r)} points/s; "
             f"Dask / local {fmt_range(ratio_dask, '{:.2f}')}")
         # a no-op round trip
@@ -377,6 +389,7 @@ def main() -> None:
     finally:
         client.close()
         cluster.close()
+        pool.close()
 
     # idle time of a sweep = fixed + per_task × tasks (least squares over the chunk sizes)
     fits = {}
@@ -416,6 +429,9 @@ def main() -> None:
          f"| `batch=16` / `batch=1` (pairwise) | {fmt_range(gain, '{:.2f}')} |",
          f"| 2 local workers, points/s | {fmt_range(two)} |",
          f"| 2 workers / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_two, '{:.2f}')} |",
+         f"| 2 workers of a `rodopt.LocalPool` kept between sweeps (its first sweep: "
+         f"{1000 / t_pool_first:.0f} points/s), points/s | {fmt_range(kept)} |",
+         f"| kept LocalPool of 2 / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_kept, '{:.2f}')} |",
          f"| time of a point in the 2 workers / alone (both cores computing) | {fmt_range(slowdown, '{:.2f}')} |",
          f"| control: a fixed pure-Python workload, 2 processes / 1 (this machine's own "
          f"two-process scaling) | {fmt_range(control, '{:.2f}')} |",
@@ -426,6 +442,8 @@ def main() -> None:
          f"| Dask LocalCluster, 2 workers × 1 thread, points/s | {fmt_range(dask_r)} |",
          f"| local pool of 2, same runs, points/s | {fmt_range(local_r)} |",
          f"| Dask / local pool (pairwise; target ≥ 0.85) | {fmt_range(ratio_dask, '{:.2f}')} |",
+         f"| kept LocalPool of 2, same runs, points/s | {fmt_range(kept_r)} |",
+         f"| Dask / kept LocalPool (pairwise; both kept between sweeps) | {fmt_range(ratio_dask_kept, '{:.2f}')} |",
          f"| LocalCluster start; its first sweep (NLPs built on the workers) | {t_cluster:.1f} s; "
          f"{1000 / t_cold:.0f} points/s |",
          f"| Dask no-op task round trip (one at a time) | {t_noop / 100 * 1e3:.2f} ms |", "",
@@ -450,7 +468,8 @@ def main() -> None:
          "control_scaling": control, "solves_scaling": solves, "long_ratio": long_ratio, "bvp": bvp,
          "one_stability": one_stab,
          "dask": dask_r,
-         "local": local_r, "bvp_tol": bvp_tol, "N": N, "ipopt_tol": TOL, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
+         "local": local_r, "kept_pool": kept, "kept_pool_dask_runs": kept_r,
+         "bvp_tol": bvp_tol, "N": N, "ipopt_tol": TOL, "err_rodopt": err_rodopt, "err_bvp": err_bvp,
          "chunks": [[c, res] for c, res in rows], "fits": fits}, indent=1))
     print(f"wrote {args.out}", file=sys.stderr)
 
