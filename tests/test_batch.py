@@ -164,7 +164,8 @@ def test_the_sweep_batches_planar_lines_by_default_and_3d_points_only_when_asked
 
 def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
     """IPOPT solves the batch, but rodopt's own stationarity check refuses one point (made
-    to here: its residual is reported huge): that point, and only it, is solved alone."""
+    to here: its residual is reported huge, in the numpy and the fused path alike): that
+    point, and only it, is solved alone."""
     import rodopt.nlp.richardson as Rich
     real = Rich.stationarity_many
 
@@ -175,6 +176,16 @@ def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(
             r[2] = 1e9
         return r, force, roundoff
     monkeypatch.setattr(Rich, "stationarity_many", refusing_the_third)
+    import rodopt.batch as Batch
+    real_fields = Batch.fields
+
+    def fused_refusing_the_third(fused, out):  # the same residual, in the fused function's numbers
+        f = real_fields(fused, out)
+        if len(f["r"]) == 4:
+            f["r"] = f["r"].copy()
+            f["r"][2] = 1e9
+        return f
+    monkeypatch.setattr(Batch, "fields", fused_refusing_the_third)
     first = rodopt.solve(cantilever(1.0), 16, richardson=3)
     many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3, 1.4)], 16, initial=first, batch=4,
                              richardson=3)
@@ -217,8 +228,8 @@ def test_framed_richardson_points_and_contact_multipliers_in_a_batch():
         np.testing.assert_allclose(m.contact.forces, alone.contact.forces, atol=1e-6)
 
 
-def _framed_scenes():
-    """Framed scenes whose Richardson levels take the vectorised path: twisted clamps,
+def _levels_scenes():
+    """Scenes whose Richardson levels take the vectorised path, framed: twisted clamps,
     a torque clamp (its rotation a variable), the paper's edge clamps (fixed edges), both, and
     a naturally curved anisotropic rod under an out-of-plane load (the 45° bend's kind)."""
     rod = rodopt.Rod(1.0, 1.0, 0.8)
@@ -235,27 +246,45 @@ def _framed_scenes():
     curved = rodopt.Rod(1.0, (1.0, 1.3), 0.7, natural_curvature=(0.0, 0.8))
     yield "curved, anisotropic", rodopt.Scene(curved, start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
                                               end=rodopt.Free(force=(0.0, 0.0, 1.5))), {}
+    yield "planar cantilever", cantilever(2.0), {}
+    yield "planar, pinned and edge clamped", rodopt.Scene(
+        rodopt.Rod(1.0, 1.0, 1.0, natural_curvature=(1.5, 0.0)), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+        end=rodopt.Pin((0.8, 0.2, 0.0))), {"clamp": "edge"}
 
 
-@pytest.mark.parametrize("name, scene, opts", list(_framed_scenes()), ids=[s[0] for s in _framed_scenes()])
-def test_vectorised_framed_levels_give_the_per_point_result(monkeypatch, name, scene, opts):
-    """``levels_many`` (all points' checks and combination at once) gives, for framed
-    levels, the Result of the per-point path (``check_levels``, ``level_shapes``,
-    ``branch_mismatch``, ``extrapolated``) to round-off: the same numbers computed in
-    another order (1e-12 relative; the levels are the same IPOPT point)."""
+@pytest.mark.parametrize("name, scene, opts", list(_levels_scenes()), ids=[s[0] for s in _levels_scenes()])
+def test_vectorised_levels_give_the_per_point_result(monkeypatch, name, scene, opts):
+    """``levels_many`` (all points' checks and combination at once, in numpy for a stack
+    solved once and by the fused CasADi function ``rodopt.nlp.fused`` once it is reused)
+    gives, for planar and framed levels, the Result of the per-point path
+    (``check_levels``, ``level_shapes``, ``branch_mismatch``, ``extrapolated``) to
+    round-off: the same numbers computed in another order (1e-12 relative; the levels are
+    the same IPOPT point)."""
     import rodopt.batch as Batch
     import rodopt.nlp.richardson as Rich
     taken = []
     monkeypatch.setattr(Rich, "levels_many", lambda *a: taken.append(1) or Batch.levels_many(*a))
+    from rodopt.nlp.cache import clear_cache
+    clear_cache()  # the numpy path is the first solve's, before the stack is expanded
     fast = rodopt.solve(scene, 8, richardson=3, **opts)
-    assert fast.success and fast.stats.model == "framed" and taken == [1]
+    assert fast.success and fast.stats.model in ("planar", "framed") and taken == [1]
     monkeypatch.setattr(Rich, "vectorised", lambda st: False)
     slow = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)  # the same levels from the same point
     again = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
     monkeypatch.undo()
+    fused, real = [], Rich._fused_levels
+    def spy(*a):
+        out = real(*a)
+        fused.append(out[0] is not None)
+        return out
+    monkeypatch.setattr(Rich, "_fused_levels", spy)
     fast2 = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
-    assert slow.success and fast2.success and slow.status == fast2.status
-    for a, b in ((fast2, slow), (slow, again)):
+    assert fused == [True]  # the stack was reused (expanded): the fused function, which accepted it
+    monkeypatch.setattr(Rich, "levels_function", lambda stack: None)
+    numpy_path = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
+    assert fused == [True]  # levels_function refused: the numpy path
+    assert slow.success and fast2.success and numpy_path.success and slow.status == fast2.status
+    for a, b in ((fast2, slow), (numpy_path, slow), (slow, again)):
         np.testing.assert_allclose(a.positions, b.positions, rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(a.frames, b.frames, rtol=1e-12, atol=1e-13)
         for k in ("energy", "bending_energy", "twist_energy"):

@@ -40,8 +40,8 @@ FEASIBILITY_TOL = 1e-7
 #: multipliers, not returned).
 STATIONARITY_RTOL = 1e-4
 _FORCE_PARAMS = ("force_s", "force_e", "moment_e", "load")
-_FORCE_INDEX = np.concatenate([np.arange(param_slices()[k].start, param_slices()[k].stop) for k in _FORCE_PARAMS])
-_EPS10 = 10.0 * np.finfo(float).eps
+FORCE_INDEX = np.concatenate([np.arange(param_slices()[k].start, param_slices()[k].stop) for k in _FORCE_PARAMS])
+EPS10 = 10.0 * np.finfo(float).eps
 
 
 def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
@@ -57,11 +57,11 @@ def stationarity_many(nlp, x: np.ndarray, p: np.ndarray, dLdx: np.ndarray, dLdp:
     ``∇ₓL`` (K, n) and ``∂L/∂p`` (K, n_p); three (K,) arrays."""
     N = nlp.st.N
     g = np.abs(dLdx)
-    if _bound_flags(nlp)[0]:
+    if bound_flags(nlp)[0]:
         g = np.where((x - nlp.lbx > 1e-7) & (nlp.ubx - x > 1e-7), g, 0.0)
     r = g.max(axis=1, initial=0.0) * N
-    force = np.maximum(np.abs(p[:, _FORCE_INDEX]).max(axis=1), np.abs(dLdp).max(axis=1, initial=0.0))
-    roundoff = _EPS10 * N * N * np.maximum(1.0, np.abs(x).max(axis=1, initial=0.0))
+    force = np.maximum(np.abs(p[:, FORCE_INDEX]).max(axis=1), np.abs(dLdp).max(axis=1, initial=0.0))
+    roundoff = EPS10 * N * N * np.maximum(1.0, np.abs(x).max(axis=1, initial=0.0))
     return r, force, roundoff
 
 
@@ -72,14 +72,14 @@ def violation(nlp, x: np.ndarray, g: np.ndarray) -> float:
 
 def violation_many(nlp, x: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``violation`` of K points: ``x`` (K, n), ``g`` (K, m) → (K,)."""
-    bounded, rows = _bound_flags(nlp)
+    bounded, rows = bound_flags(nlp)
     viol = np.max(np.maximum(nlp.lbg - g, g - nlp.ubg), axis=1, initial=0.0) if rows else np.zeros(len(x))
     if bounded:  # infinite bounds are never violated
         viol = np.maximum(viol, np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), axis=1, initial=0.0))
     return viol
 
 
-def _bound_flags(nlp) -> tuple:
+def bound_flags(nlp) -> tuple:
     """Whether ``nlp`` has a finite variable bound, and constraint rows (computed once
     per NLP: the checks run at every point of a sweep)."""
     flags = nlp.__dict__.get("_bound_flags")

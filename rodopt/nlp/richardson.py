@@ -53,6 +53,7 @@ from .assemble import (
 )
 from .batch import angles_many, arrays_of, directors_many, positions_many, spins_many, tangents_many
 from .cache import get_stacked
+from .fused import fields, levels_function, vectorised
 from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
 from .ipopt import guarded_build, run_solver
 from .parameters import bending_scale
@@ -109,9 +110,15 @@ def branch_gaps(X: list, psi: list, energies: list) -> list:
         (ba, ta, wa), (bb, tb, wb) = energies[k], energies[k + 1]
         de = np.abs((bb + tb - wb) - (ba + ta - wa))
         scale = np.abs(ba) + np.abs(ta) + np.abs(wa)
-        ok = (dx <= BRANCH_FACTOR * psi2 + 1e-8) & (de <= ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10)
-        out.append((ok, dx, de, psi2))
+        out.append((one_branch(dx, de, scale, psi2), dx, de, psi2))
     return out
+
+
+def one_branch(dx: np.ndarray, de: np.ndarray, scale: np.ndarray, psi2: np.ndarray) -> np.ndarray:
+    """The one-branch test of two levels (``branch_gaps``): their largest node distance
+    ``dx`` (units of L) and energy difference ``de`` against ψ² and the energies'
+    ``scale``, (K,) arrays → (K,) bool."""
+    return (dx <= BRANCH_FACTOR * psi2 + 1e-8) & (de <= ENERGY_FACTOR * BRANCH_FACTOR * psi2 * scale + 1e-10)
 
 
 def branch_mismatch(shapes: list, posts: list, L: float) -> Optional[str]:
@@ -226,9 +233,12 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     if vectorised(sts[0]) and status.success and np.all(np.isfinite(x)):
         # the common case, vectorised (as a batch of one): checked and combined from one
         # post call; a point it refuses takes the path below, which says why and retries
-        out = numeric.call(stack.post, [x, p, lam])[0].reshape(-1, 1)
-        res = levels_many([scene], sts, stack, x[None], p[None], lam[None], arrays_of(stack, x[None], out),
-                            status, ipstats, [timing])[0]
+        fused = levels_function(stack)  # None until the stack is reused (expanded)
+        if fused is not None:
+            got = fields(fused, numeric.call(fused.fn, [x, p, lam])[0].reshape(-1, 1))
+        else:
+            got = arrays_of(stack, x[None], numeric.call(stack.post, [x, p, lam])[0].reshape(-1, 1))
+        res = levels_many([scene], sts, stack, x[None], p[None], lam[None], got, status, ipstats, [timing])[0]
         if res is not None:
             return res
     x, lam, ipstats, spent, status, posts, viol = checked(*solved)
@@ -370,15 +380,6 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
     return out
 
 
-def vectorised(st) -> bool:
-    """Whether the levels of structure ``st`` are checked and combined for all points at
-    once (``levels_many``): the planar and the framed models, whose nodes and frames come
-    from the variables and the clamps alone (the spatial model's Bishop frames are
-    transported edge by edge), without an end load's rotation (its own check,
-    ``rotation_failure``)."""
-    return st.model == "planar" or (st.model == "framed" and not st.end_load)
-
-
 def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, arrays: list,
                 status, ipstats: dict, timings: list) -> list:
     """The Richardson Results of K points of the levels ``sts`` (``stack``: their
@@ -386,8 +387,11 @@ def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, la
     same tests as ``check_levels`` (finite, feasible, stationary in rodopt's scaling) and
     ``branch_mismatch`` (one branch), then ``richardson_results``.  ``x`` (K, n), ``p``
     (K, n_p), ``lam`` (K, m) the stacked NLP points, ``arrays`` their ``LevelArrays``
-    (``rodopt.nlp.batch.arrays_of``).  None for a point a check refuses: the caller says
-    why (``check_levels``) or solves it alone."""
+    (``rodopt.nlp.batch.arrays_of``), or the same checks' numbers from the fused levels
+    function (``rodopt.nlp.fused.fields``, a dict).  None for a point a check refuses:
+    the caller says why (``check_levels``) or solves it alone."""
+    if isinstance(arrays, dict):  # the fused function's numbers (rodopt.nlp.fused)
+        return _fused_levels(scenes, sts, stack, x, p, lam, arrays, status, ipstats, timings)
     K = len(scenes)
     framed = sts[0].model == "framed"
     ok = np.ones(K, dtype=bool)
@@ -425,6 +429,30 @@ def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, la
     done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status,
                               Levels(Xr, dX, *E, Dr, dD), theta0, frames0[ok, :, :, 1] if framed else None,
                               spin0[ok] if framed else None, viol[ok], ipstats, [timings[k] for k in ok])
+    for k, res in zip(ok, done):
+        out[k] = res
+    return out
+
+
+def _fused_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, f: dict,
+                  status, ipstats: dict, timings: list) -> list:
+    """``levels_many`` from the numbers of the fused levels function ``f``
+    (``rodopt.nlp.fused.fields``): the same tests on the same quantities."""
+    K = len(scenes)
+    ok = np.isfinite(f["sentinel"][:, 0]) & np.isfinite(f["X"]).all(axis=(1, 2))
+    ok &= ((f["v"] <= FEASIBILITY_TOL) & (f["r"] <= STATIONARITY_RTOL * f["force"] + f["roundoff"])).all(axis=1)
+    for j in range(f["dx"].shape[1]):
+        ok &= one_branch(f["dx"][:, j], f["de"][:, j], f["scale"][:, j], f["psi2"][:, j])
+    out: list = [None] * K
+    ok = np.flatnonzero(ok)
+    if not len(ok):
+        return out
+    c = Levels(f["X"][ok], f["dX"][ok], *((f[k][ok, 0], f[k][ok, 1]) for k in ("bending", "twist", "work")),
+               f["dLdp"][ok], f["ddLdp"][ok])
+    done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status, c,
+                              f["theta"][ok] if "theta" in f else None, f["d2"][ok] if "d2" in f else None,
+                              f["spin"][ok] if "spin" in f else None, f["v"].max(axis=1)[ok], ipstats,
+                              [timings[k] for k in ok])
     for k, res in zip(ok, done):
         out[k] = res
     return out
