@@ -297,3 +297,25 @@ def test_vectorised_levels_give_the_per_point_result(monkeypatch, name, scene, o
         assert ea["energy_error_estimate"] == pytest.approx(eb["energy_error_estimate"], rel=1e-6, abs=1e-14)
         assert ea["position_error_estimate"] == pytest.approx(eb["position_error_estimate"], rel=1e-6, abs=1e-14)
         assert a.stats.max_violation == pytest.approx(b.stats.max_violation, abs=1e-14)
+
+
+def test_the_fused_checks_refuse_a_nan_the_maxima_would_hide():
+    """CasADi's ``fmax`` drops a NaN, so a NaN multiplier (∇ₓL not finite while the point
+    is) would vanish from the fused function's stationarity maximum: its finiteness
+    sentinel must carry it, as the numpy path's comparisons do."""
+    from rodopt.nlp.cache import get_stacked
+    from rodopt.nlp.fused import fields, levels_function
+    from rodopt.nlp.ipopt import ipopt_options
+    from rodopt.nlp.numeric import call
+    res = rodopt.solve(pinned(1.0), 8, richardson=3)  # its end position: constraint rows
+    sts = [sol.structure for sol in res.levels]
+    stack, _ = get_stacked(sts, ipopt_options(1e-10, 3000, False, None))
+    fused = levels_function(stack, built=True)
+    x, p = np.concatenate([s.x for s in res.levels]), res.levels[0].p
+    lam = np.concatenate([s.lam_g for s in res.levels])
+    ok = fields(fused, call(fused.fn, [x, p, lam])[0].reshape(-1, 1))
+    assert np.isfinite(ok["sentinel"]).all() and np.isfinite(ok["r"]).all() and len(lam)
+    lam[0] = np.nan
+    bad = fields(fused, call(fused.fn, [x, p, lam])[0].reshape(-1, 1))
+    assert np.isfinite(bad["r"]).all()  # the maximum hides it ...
+    assert not np.isfinite(bad["sentinel"]).all()  # ... the sentinel does not

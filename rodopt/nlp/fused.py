@@ -101,7 +101,9 @@ def _level(lv, xl, p, post):
         acc = acc + r_edge[i] * t[i, :]
         nodes.append(acc)
     X = ca.vertcat(*nodes)
-    raw = [ca.sum1(xl) if xl.numel() else ca.SX(0), bending + twist + work, ca.sum1(g) if g.numel() else ca.SX(0)]
+    # summed into the finiteness sentinel: a NaN anywhere the numpy path would see one
+    # (CasADi's fmax drops a NaN, so the maxima alone would hide it)
+    raw = [ca.sum1(v) for v in (xl, g, dLdx, dLdp) if v.numel()] + [bending + twist + work]
     if N > 1:
         ang = ca.acos(ca.fmin(ca.fmax(_dot(t[:-1, :], t[1:, :]), -1.0), 1.0))
         psi = _max(ang)
