@@ -253,6 +253,22 @@ def test_killed_local_worker_leaves_its_chunk_retried(tmp_path):
     assert len(pd.read_csv(tmp_path / "k.csv")) == 24
 
 
+def _running_children() -> list:
+    """The child processes that still run.  ``multiprocessing.active_children()`` also
+    lists a worker that has exited if another thread reaped it first (the executor's
+    manager thread joining a pool it found broken): its ``is_alive()`` stays True with no
+    exit code, so on Linux the kernel is asked (/proc: gone, or a zombie)."""
+    out = []
+    for child in multiprocessing.active_children():
+        status = Path(f"/proc/{child.pid}/status")
+        if not Path("/proc").is_dir():
+            out.append(child)
+        elif status.exists() and "\tZ" not in next((ln for ln in status.read_text().splitlines()
+                                                     if ln.startswith("State")), ""):
+            out.append(child)
+    return out
+
+
 def test_a_local_pool_serves_several_sweeps_and_survives_a_killed_worker(tmp_path):
     """``workers=LocalPool(2)``: the same two processes run two sweeps (kept between them,
     stopped when the pool closes), each table equal to the one computed in this process;
@@ -278,10 +294,10 @@ def test_a_local_pool_serves_several_sweeps_and_survives_a_killed_worker(tmp_pat
         def stop(done, total):
             raise KeyboardInterrupt
         rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False, progress=stop)
-        assert multiprocessing.active_children() == []
+        assert _running_children() == []
         again = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
         assert again.attrs["complete"] and again["success"].all()
-    assert multiprocessing.active_children() == []
+    assert _running_children() == []
 
 
 def test_killed_dask_worker_on_a_local_cluster(tmp_path):

@@ -100,9 +100,10 @@ class LocalPool:
         return ex
 
     def replace(self) -> cf.ProcessPoolExecutor:
-        """A new executor in place of a broken one."""
+        """A new executor in place of a broken one (whose workers the executor has already
+        terminated: waiting for them only reaps them, so that none outlives the pool)."""
         if self._executor is not None:
-            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor.shutdown(wait=True, cancel_futures=True)
             self._executor = None
         return self.executor
 
@@ -194,6 +195,7 @@ class Runner:
                     proc.join(timeout=2)
                     if proc.is_alive():
                         proc.kill()
+                        proc.join(timeout=2)
         else:
             ex.shutdown(wait=False)
 
