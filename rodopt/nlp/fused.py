@@ -20,6 +20,7 @@ import numpy as np
 
 from .assemble import EPS10, FORCE_INDEX, bound_flags
 from .parameters import param_slices
+from .stack import combine
 
 #: the fields of one point's output, in order, and their sizes (see ``layout``)
 Layout = dict
@@ -103,7 +104,7 @@ def _level(lv, xl, p, post):
     X = ca.vertcat(*nodes)
     # summed into the finiteness sentinel: a NaN anywhere the numpy path would see one
     # (CasADi's fmax drops a NaN, so the maxima alone would hide it)
-    raw = [ca.sum1(v) for v in (xl, g, dLdx, dLdp) if v.numel()] + [bending + twist + work]
+    raw = [ca.sum1(q) for q in (xl, g, dLdx, dLdp) if q.numel()] + [bending + twist + work]
     if N > 1:
         ang = ca.acos(ca.fmin(ca.fmax(_dot(t[:-1, :], t[1:, :]), -1.0), 1.0))
         psi = _max(ang)
@@ -129,16 +130,6 @@ def _level(lv, xl, p, post):
         raw.append(ca.sum1(ca.sum2(d2n)))
     return {"v": v, "r": r, "force": force, "roundoff": roundoff, "raw": raw, "X": X, "psi": psi,
             "E": (bending, twist, work), "dLdp": dLdp, "theta": theta, "d2": d2n, "spin": spin, "N": N}
-
-
-def _combine(values: list):
-    """``rodopt.nlp.richardson.combine`` (two or three levels), symbolic."""
-    if len(values) == 2:
-        a, b = values
-        return b + (b - a) / 3.0, (b - a) / 3.0
-    a, b, c = values
-    r1, r2 = b + (b - a) / 3.0, c + (c - b) / 3.0
-    return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
 
 
 def _build(stack) -> Fused:
@@ -167,13 +158,13 @@ def _build(stack) -> Fused:
         pairs.append((dx, ca.fabs((bb + tb - wb) - (ba + ta - wa)), ca.fabs(ba) + ca.fabs(ta) + ca.fabs(wa), psi2))
     for j, key in enumerate(("dx", "de", "scale", "psi2")):
         put(key, ca.vertcat(*[q[j] for q in pairs]))
-    Xr, dX = _combine([lv["X"][:: 2**k, :] for k, lv in enumerate(levels)])
+    Xr, dX = combine([lv["X"][:: 2**k, :] for k, lv in enumerate(levels)])
     put("X", Xr)
     put("dX", dX)
     for j, key in enumerate(("bending", "twist", "work")):
-        est, corr = _combine([lv["E"][j] for lv in levels])
+        est, corr = combine([lv["E"][j] for lv in levels])
         put(key, ca.vertcat(est, corr))
-    Dr, dD = _combine([lv["dLdp"] for lv in levels])
+    Dr, dD = combine([lv["dLdp"] for lv in levels])
     put("dLdp", Dr)
     put("ddLdp", dD)
     first = levels[0]

@@ -57,6 +57,7 @@ from .fused import fields, levels_function, vectorised
 from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
 from .ipopt import guarded_build, run_solver
 from .parameters import bending_scale
+from .stack import combine
 from .status import make as make_status
 
 #: levels whose difference exceeds this × ψ² (see the module docstring) are on two branches
@@ -66,18 +67,6 @@ BRANCH_FACTOR = 1.0
 #: anyway, so the shape decides and the energy is checked 20× more loosely (it catches
 #: levels whose shapes agree but whose twist windings do not)
 ENERGY_FACTOR = 20.0
-
-
-def combine(values: list):
-    """Romberg table for an error ``a₂h² + a₃h³ + …``: two levels cancel h², three
-    levels h² and h³.  Returns (estimate, last correction) — the correction is signed."""
-    if len(values) == 2:
-        a, b = values
-        return b + (b - a) / 3.0, (b - a) / 3.0
-    a, b, c = values
-    r1 = b + (b - a) / 3.0
-    r2 = c + (c - b) / 3.0
-    return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
 
 
 def resolution(shape) -> float:

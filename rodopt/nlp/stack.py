@@ -24,6 +24,20 @@ def stack_layout(stack, levels: list) -> None:
     stack.bounds = bounds_arrays(stack.lbx, stack.ubx, stack.lbg, stack.ubg)
 
 
+def combine(values: list):
+    """Romberg table for an error ``a₂h² + a₃h³ + …``: two levels cancel h², three
+    levels h² and h³.  Returns (estimate, last correction) — the correction is signed.
+    Plain arithmetic: numpy arrays of the levels' values (``rodopt.nlp.richardson``) or
+    CasADi expressions (``rodopt.nlp.fused``)."""
+    if len(values) == 2:
+        a, b = values
+        return b + (b - a) / 3.0, (b - a) / 3.0
+    a, b, c = values
+    r1 = b + (b - a) / 3.0
+    r2 = c + (c - b) / 3.0
+    return r2 + (r2 - r1) / 7.0, (c - b) / 3.0 + (r2 - r1) / 7.0
+
+
 def split_levels(levels: list, v: np.ndarray) -> list:
     """The flat stacked ``post`` output ``v`` as one ``PostValues`` per level."""
     out, k = [], 0
