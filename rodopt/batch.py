@@ -57,11 +57,24 @@ SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.it
 #: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
 BATCH = 16
 #: the default for 3D (spatial, framed) points: one per call.  A 3D batch is expanded to
-#: SX like any other, and its build is what decides: 2.3–2.7 s for 8 points of the 45° bend
-#: at N = 12/24/48 (1.4 s for 4), against ≈ 0.7 ms a point saved (a point 4.2 against
-#: 4.9 ms at tol 1e-7, ``results/sweep-3d.md``): it pays only for sweeps of
-#: thousands of points per worker, where ``batch=8`` can be asked for
+#: SX like any other, and its build is what decides: 2.3–2.8 s for 8 points of the 45° bend
+#: at N = 11/12 with three Richardson levels, 1.1–1.8 s for 4, against ≈ 0.8 ms a point
+#: saved (3.8 against 3.0 ms at tol 1e-7, ``results/sweep-3d.md``)
 BATCH_3D = 1
+#: a 3D sweep that gives each worker at least this many points batches ``BATCH_3D_LONG``
+#: points per call by default (the build of a batch of 4 pays after ≈ 1400–2300 points)
+LONG_3D = 4000
+BATCH_3D_LONG = 4
+
+
+def default_batch(model: str, points_per_worker: float) -> int:
+    """Points per IPOPT call in a sweep whose points are solved in ``model`` and each of
+    whose workers gets ``points_per_worker`` points: ``BATCH`` for planar points, whose
+    batch builds in ≈ 0.1 s; for 3D ones ``BATCH_3D`` unless the sweep is long enough for
+    a batch's build (seconds) to pay (``LONG_3D``)."""
+    if model == "planar":
+        return BATCH
+    return BATCH_3D_LONG if points_per_worker >= LONG_3D else BATCH_3D
 
 
 def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, pad: bool = False,

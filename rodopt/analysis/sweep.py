@@ -40,7 +40,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rodopt.atomic import atomic_write_bytes
-from rodopt.batch import BATCH, BATCH_3D
+from rodopt.batch import default_batch
 from rodopt.solve import solve
 from rodopt.validate import integer
 
@@ -482,11 +482,12 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         the secant through the last two converged points (the quadratic through the last
         three where the line has them: a batch is predicted up to K points ahead); each
         is still checked on its own, and a point that fails in a batch is solved alone
-        (secant, neighbour, default).  1: one point per call.  Default: ``rodopt.batch.BATCH`` (16) for
-        planar scenes, whose points are cheap enough that IPOPT's fixed cost per call
-        dominates, and ``rodopt.batch.BATCH_3D`` (1) otherwise (a 3D batch's NLP takes
-        seconds to build, 2.3–2.7 s for 8 points of the 45° bend, against ≈ 0.7 ms saved a
-        point; ``results/sweep-3d.md``).
+        (secant, neighbour, default).  1: one point per call.  Default
+        (``rodopt.batch.default_batch``): 16 for planar scenes, whose points are cheap
+        enough that IPOPT's fixed cost per call dominates; for 3D ones 1, or 4 where each
+        worker gets at least ``rodopt.batch.LONG_3D`` (4000) points (a 3D batch's NLP
+        takes seconds to build, 1.1–1.8 s for 4 points of the 45° bend, against ≈ 0.8 ms
+        saved a point; ``results/sweep-3d.md``).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
         Richardson level), or from the last point.
@@ -548,7 +549,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         check_picklable("initial", initial, runner.kind)
         point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
         if batch is None:
-            batch = BATCH if model == "planar" else BATCH_3D
+            batch = default_batch(model, len(g.points) / runner.workers)
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},
