@@ -49,6 +49,7 @@ def test_errors():
         numeric.call(S, good[:6])
     bad = list(good)
     bad[2], bad[3] = np.full(2, 1.0), np.full(2, 0.0)  # lbx > ubx: IPOPT refuses the problem
+    numeric.call(S, good, (0,), stats=True)  # a call that succeeds first: its memory has statistics
     with pytest.raises(RuntimeError) as info:
         numeric.call(S, bad, (0,), stats=True)
-    assert isinstance(info.value.ipopt_stats, dict)
+    assert info.value.ipopt_stats == {}  # not the earlier call's

@@ -284,12 +284,20 @@ def test_a_local_pool_serves_several_sweeps_and_survives_a_killed_worker(tmp_pat
         second = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
         assert len(multiprocessing.active_children()) == 2  # kept for the next sweep
         assert set(first["worker"]) == set(second["worker"]) and first["worker"].nunique() == 2
+        with pytest.raises(ValueError, match="cannot be sent"):  # refused input leaves the pool running
+            rodopt.sweep(lambda alpha: cantilever(alpha), {"alpha": alphas}, 20, workers=pool)
+        after = rodopt.sweep(cantilever, {"alpha": alphas[:8]}, 20, workers=pool, chunk_size=4, stability=False)
+        assert set(after["worker"]) <= set(second["worker"])
+        import signal
+        os.kill(int(sorted(second["worker"])[0].rsplit(":", 1)[1]), signal.SIGKILL)  # dies while the pool idles
+        idle_kill = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
+        assert idle_kill.attrs["complete"] and len(idle_kill) == 24 and idle_kill["success"].all()
         for df in (first, second):  # warm starts cross chunks differently: second order holds either way
             np.testing.assert_allclose(df["tip_y"], alone["tip_y"], atol=1e-7)
         make = functools.partial(killer, str(marker), os.getpid(), float(alphas[13]))
         third = rodopt.sweep(make, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
         assert marker.exists() and third.attrs["complete"] and len(third) == 24 and third["success"].all()
-        assert not set(third["worker"]) <= set(second["worker"])  # a new pool took over
+        assert not set(third["worker"]) <= set(idle_kill["worker"])  # a new pool took over
 
         def stop(done, total):
             raise KeyboardInterrupt
@@ -298,6 +306,8 @@ def test_a_local_pool_serves_several_sweeps_and_survives_a_killed_worker(tmp_pat
         again = rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool, chunk_size=4, stability=False)
         assert again.attrs["complete"] and again["success"].all()
     assert _running_children() == []
+    with pytest.raises(ValueError, match="LocalPool is closed"):
+        rodopt.sweep(cantilever, {"alpha": alphas}, 20, workers=pool)
 
 
 def test_killed_dask_worker_on_a_local_cluster(tmp_path):

@@ -89,11 +89,14 @@ class LocalPool:
             raise ValueError(f"LocalPool: workers must be an integer >= 2, got {workers!r}")
         self.workers = workers
         self._executor: Optional[cf.ProcessPoolExecutor] = None
+        self.closed = False
 
     @property
     def executor(self) -> cf.ProcessPoolExecutor:
-        """The pool's executor; a new one if it was closed or broken (a killed worker, an
-        interrupted sweep)."""
+        """The pool's executor; a new one if it is broken (a killed worker) or was stopped
+        (an interrupted sweep); ``ValueError`` once the pool is closed."""
+        if self.closed:
+            raise ValueError("workers: this LocalPool is closed; make a new one")
         ex = self._executor
         if ex is None or getattr(ex, "_broken", False) or getattr(ex, "_shutdown_thread", False):
             self._executor = ex = cf.ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init)
@@ -108,7 +111,8 @@ class LocalPool:
         return self.executor
 
     def close(self) -> None:
-        """Stop the workers."""
+        """Stop the workers; the pool cannot be used again."""
+        self.closed = True
         if self._executor is not None:
             self._executor.shutdown(wait=True)
             self._executor = None
@@ -156,6 +160,7 @@ class Runner:
                  owned: bool = True, replace: Optional[Callable[[], cf.Executor]] = None) -> None:
         self.kind, self.workers, self._make, self._close = kind, workers, make, close
         self._owned, self._replace = owned, replace or make
+        self.submitted = False  # whether a task went to the executor (abort has workers to stop)
         self.window = 1 if kind == "inline" else QUEUED_PER_WORKER * workers
         self.generation = 0
         self.task_seconds = TASK_SECONDS[kind]
@@ -163,8 +168,15 @@ class Runner:
         self.executor = make()
 
     def submit(self, fn, arg) -> tuple:
-        """``(future, generation)`` of ``fn(arg)``."""
-        return self.executor.submit(fn, arg), self.generation
+        """``(future, generation)`` of ``fn(arg)``; a pool found broken here (a worker
+        died since the last task finished) is replaced first."""
+        self.submitted = True
+        try:
+            return self.executor.submit(fn, arg), self.generation
+        except Exception as exc:  # noqa: BLE001 - BrokenProcessPool, imported lazily
+            if not self.lost(exc, self.generation):
+                raise
+            return self.executor.submit(fn, arg), self.generation
 
     def lost(self, exc: BaseException, generation: int) -> bool:
         """Whether ``exc`` (a task's exception) says the worker was lost rather than the
@@ -180,7 +192,11 @@ class Runner:
         return type(exc).__name__ in ("KilledWorker", "CommClosedError", "CancelledError")
 
     def abort(self) -> None:
-        """Stop now (interrupt): queued tasks cancelled, running local workers killed."""
+        """Stop now (interrupt): queued tasks cancelled, running local workers killed.  A
+        borrowed ``LocalPool`` to which no task went (the sweep's input was refused) is
+        left running."""
+        if not self._owned and not self.submitted:
+            return
         ex = self.executor
         if isinstance(ex, cf.ProcessPoolExecutor):
             kill = getattr(ex, "terminate_workers", None)  # Python >= 3.14

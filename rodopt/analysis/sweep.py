@@ -376,23 +376,22 @@ def check_out(out) -> tuple:
 # ----------------------------------------------------------------------------- driver
 
 def _batched_point_seconds(grid: Grid, make_scene, N: int, options: dict, stability: bool, predictor: str,
-                           initial, batch: int, cold: float) -> tuple:
-    """``(seconds, rows)``: the seconds of a warm point in a batch, which size the chunks
-    where a task costs something (``_probe``'s point is solved alone from the default
-    start: several times a batched point, so chunks came out too small and a Dask sweep
-    lost a fifth of its time to task overhead), and the rows of the points it solved.
-    The first line's first ``2 + batch`` points are solved here as a chunk is (two alone,
-    then one batch; this also builds the batch's NLP before local workers fork), and are
-    a chunk of the sweep (the driver's rows; the workers would only solve them again);
-    the seconds are the median of the batched points', ``cold`` if there are too few."""
+                           initial, batch: int, cold: float) -> float:
+    """The seconds of a warm point in a batch, which size the chunks where a task costs
+    something (``_probe``'s point is solved alone from the default start: several times
+    a batched point, so chunks came out too small and a Dask sweep lost a fifth of its
+    time to task overhead): the first line's first ``2 + batch`` points solved here as a
+    chunk is (two alone, then one batch; this also builds the batch's NLP before local
+    workers fork), the median of the batched points; ``cold`` if there are too few.
+    The rows are not kept: the first chunk solves those points again, so that the line
+    stays warm-started from its start (a chunk cut after them would start cold)."""
     line = grid.lines[0][:2 + batch] if grid.lines else ()
     if len(line) < 2 + batch:
-        return cold, []
-    probe = ChunkTask(f"c{line[0]:06d}", [(i, 0, grid.points[i]) for i in line], make_scene, N, options, stability,
-                      True, predictor, initial, grid.names, grid.scales, batch)
-    rows = run_chunk(probe)
-    batched = [r for r in rows if r["success"] and r["batch"] > 1]  # less their share of the build
-    return (float(np.median([r["seconds"] - r["build_seconds"] for r in batched])) if batched else cold), rows
+        return cold
+    probe = ChunkTask("probe", [(i, 0, grid.points[i]) for i in line], make_scene, N, options, stability, True,
+                      predictor, initial, grid.names, grid.scales, batch)
+    rows = [r for r in run_chunk(probe) if r["success"] and r["batch"] > 1]  # less their share of the build
+    return float(np.median([r["seconds"] - r["build_seconds"] for r in rows])) if rows else cold
 
 
 def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bool) -> float:
@@ -559,13 +558,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         done = store.load() if store is not None else {}
         remaining = [i for i in range(len(g.points)) if i not in done]
         if chunk_size is None and runner.task_seconds > 0 and batch > 1 and warm:
-            point_seconds, probed = _batched_point_seconds(g, make_scene, N, solve_options, stability, predictor,
-                                                           initial, batch, point_seconds)
-            probed = [r for r in probed if int(r["point"]) not in done]  # solved as a chunk is: kept
-            if probed and store is not None:
-                store.write(probed)
-            done.update((int(r["point"]), r) for r in probed)
-            remaining = [i for i in remaining if i not in done]
+            point_seconds = _batched_point_seconds(g, make_scene, N, solve_options, stability, predictor, initial,
+                                                   batch, point_seconds)
         size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds,
                                                 batch)
         # a chunk is named by its first point: unique across resumed runs too

@@ -104,7 +104,8 @@ def _level(lv, xl, p, post):
     X = ca.vertcat(*nodes)
     # summed into the finiteness sentinel: a NaN anywhere the numpy path would see one
     # (CasADi's fmax drops a NaN, so the maxima alone would hide it)
-    raw = [ca.sum1(q) for q in (xl, g, dLdx, dLdp) if q.numel()] + [bending + twist + work]
+    raw = ([ca.sum1(q) for q in (xl, g, dLdx, dLdp) if q.numel()]
+           + [bending + twist + work, ca.sum1(p[[int(i) for i in FORCE_INDEX]])])
     if N > 1:
         ang = ca.acos(ca.fmin(ca.fmax(_dot(t[:-1, :], t[1:, :]), -1.0), 1.0))
         psi = _max(ang)

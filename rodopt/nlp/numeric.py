@@ -16,20 +16,18 @@ from typing import Optional, Sequence
 import casadi as ca
 import numpy as np
 
-#: id(fn) → (fn, nnz of its inputs, nnz of its outputs); holding fn keeps its id unique
-_SIZES: dict = {}
-_MAX_SIZES = 1024
-
 
 def sizes(fn: ca.Function) -> tuple:
-    """``(nnz_in, nnz_out)``: the number of stored entries of each input and output."""
-    hit = _SIZES.get(id(fn))
-    if hit is None or hit[0] is not fn:
-        if len(_SIZES) >= _MAX_SIZES:
-            _SIZES.clear()
-        hit = (fn, tuple(fn.nnz_in(i) for i in range(fn.n_in())), tuple(fn.nnz_out(i) for i in range(fn.n_out())))
-        _SIZES[id(fn)] = hit
-    return hit[1], hit[2]
+    """``(nnz_in, nnz_out)``: the number of stored entries of each input and output
+    (kept on the Function object, so that it goes with it)."""
+    got = getattr(fn, "_rodopt_sizes", None)
+    if got is None:
+        got = (tuple(fn.nnz_in(i) for i in range(fn.n_in())), tuple(fn.nnz_out(i) for i in range(fn.n_out())))
+        try:
+            fn._rodopt_sizes = got
+        except AttributeError:  # pragma: no cover - a proxy without attributes: computed each call
+            pass
+    return got
 
 
 def call(fn: ca.Function, args: Sequence[Optional[np.ndarray]], outputs: Optional[Sequence[int]] = None,
@@ -63,7 +61,8 @@ def call(fn: ca.Function, args: Sequence[Optional[np.ndarray]], outputs: Optiona
     ------
     RuntimeError
         What CasADi raises during the evaluation (e.g. IPOPT's ill-posed bounds); with
-        ``stats`` the exception carries ``ipopt_stats`` when CasADi has them.
+        ``stats`` the exception carries ``ipopt_stats = {}`` (the buffer's memory holds
+        an earlier call's statistics, not this one's).
     """
     nin, nout = sizes(fn)
     if len(args) != len(nin):
@@ -87,8 +86,8 @@ def call(fn: ca.Function, args: Sequence[Optional[np.ndarray]], outputs: Optiona
     try:
         evaluate()
     except RuntimeError as exc:
-        if stats:
-            exc.ipopt_stats = _this_call(buf)
+        if stats:  # none: the memory's statistics would be an earlier call's
+            exc.ipopt_stats = {}
         raise
     return (out, _this_call(buf)) if stats else out
 
