@@ -9,7 +9,7 @@ quantities once as an SX graph of ``(x, p, λ)`` — the levels' post-processing
 (``RodNLP.post``) inlined — so one evaluation (mapped over the K points of a batch) gives
 them all; the decisions (the tolerances, the branch test) stay in numpy, on the numbers
 this function returns, exactly as ``levels_many`` takes them.  Only the planar and framed
-models are written (``richardson.vectorised``); a compiled stack keeps the numpy path.
+models are written (``vectorised``); a compiled stack keeps the numpy path.
 """
 from __future__ import annotations
 
@@ -22,15 +22,12 @@ from .assemble import EPS10, FORCE_INDEX, bound_flags
 from .parameters import param_slices
 from .stack import combine
 
-#: the fields of one point's output, in order, and their sizes (see ``layout``)
-Layout = dict
-
 
 class Fused(NamedTuple):
     """A levels function and where its output fields sit."""
 
     fn: ca.Function       #: (x, p, λ) → (rows, K), one column per point
-    layout: Layout        #: field → slice of rows
+    layout: dict          #: field name → its slice of the output's rows
     levels: int           #: number of levels
 
 
@@ -204,8 +201,13 @@ def levels_function(stack, K: int = 1, built: bool = False) -> Optional[Fused]:
         return None
     cache = stack.__dict__.setdefault("_fused", {})
     if K not in cache:
-        one = cache.get(1) or cache.setdefault(1, _build(stack))
-        cache[K] = one if K == 1 else Fused(one.fn.map(K), one.layout, one.levels)
+        if 1 not in cache:
+            try:
+                cache[1] = _build(stack)
+            except RuntimeError:  # an MX operation without an SX form: the numpy path
+                cache[1] = None
+        one = cache[1]
+        cache[K] = one if K == 1 or one is None else Fused(one.fn.map(K), one.layout, one.levels)
     return cache[K]
 
 
