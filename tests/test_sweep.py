@@ -467,3 +467,16 @@ def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_li
     assert np.max(np.abs(lin.x - exact)) > 0.1  # the curvature the secant leaves out
     off = [{"alpha": 0.7, "angle": -90}, {"alpha": 0.7, "angle": -120}]
     assert _quadratic(*pts, off, names, scales) is None  # a point not on the line
+
+
+def test_default_chunks_are_equal_and_a_whole_number_per_worker():
+    """``default_chunk_size``: the model's optimum √(2 n o / (W t)), then made equal in a
+    number of chunks that is a multiple of W (7 chunks on 2 workers left one waiting for
+    the other's fourth); a chunk's cold first points count in ``o``."""
+    for n, W, t, o in ((1000, 2, 4e-4, 1.5e-3), (1000, 2, 4e-4, 6.5e-3), (37, 3, 1e-3, 1e-2), (900, 4, 1e-3, 5e-3)):
+        c = S.default_chunk_size(n, W, t, o, 16)
+        chunks = -(-n // c)
+        assert chunks % W == 0, (n, W, c)  # where a chunk more or less matters: a few per worker
+        assert n <= chunks * c < n + chunks  # equal chunks, the last at most one point short each
+    assert S.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > S.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
+    assert S.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= S.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)

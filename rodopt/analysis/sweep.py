@@ -233,10 +233,12 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + c t / 2``
     (the last: the tail, half a chunk on average), least at ``c = √(2 n o / (W t))``; at
     most ``n / W`` (every worker gets work), ``CHUNK_SECONDS`` of work (an interrupt or a
-    lost worker costs at most that) and ``CHUNK_BOUNDS``.  With ``batch`` > 1 a chunk is
+    lost worker costs at most that) and ``CHUNK_BOUNDS``, then made equal in a number of
+    chunks that is a multiple of ``W``.  With ``batch`` > 1 a chunk is
     also at least ``CHUNK_BATCHES`` batches (up to ``n / W``): its first two points are
     solved alone, the first from the default start, at several times a batched point's
-    cost.  In this process (``o = 0``) chunks only bound what an interrupt loses."""
+    cost (the sweep counts that cost in ``o``).  In this process (``o = 0``) chunks only
+    bound what an interrupt loses."""
     lo, hi = CHUNK_BOUNDS
     t = max(point_seconds, 1e-4)
     share = -(-points // max(1, workers))
@@ -244,7 +246,13 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     c = min(c, share, CHUNK_SECONDS / t, hi)
     if batch > 1:
         c = max(c, min(CHUNK_BATCHES * batch, share))
-    return int(max(lo, round(c)))
+    # a whole number of chunks per worker, of equal size: with 7 chunks for 2 workers one
+    # worker solved 4 of them while the other waited (measured: 1.67× one core against
+    # 1.96× with 4 chunks)
+    m = max(1, -(-points // max(1, int(round(c)))))
+    m = -(-m // max(1, workers)) * max(1, workers)
+    c = -(-points // m)
+    return int(max(lo, c))
 
 
 # ------------------------------------------------------------------------- checkpoints
@@ -557,11 +565,15 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         store = Checkpoints(path, manifest, fresh=not resume) if path is not None else None
         done = store.load() if store is not None else {}
         remaining = [i for i in range(len(g.points)) if i not in done]
+        overhead = runner.task_seconds
         if chunk_size is None and runner.task_seconds > 0 and batch > 1 and warm:
+            cold = point_seconds
             point_seconds = _batched_point_seconds(g, make_scene, N, solve_options, stability, predictor, initial,
-                                                   batch, point_seconds)
-        size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, runner.task_seconds,
-                                                batch)
+                                                   batch, cold)
+            # a chunk's first two points are solved alone (from the default start, then
+            # from it): a cost of each task like the executor's own
+            overhead += 2.0 * max(0.0, cold - point_seconds)
+        size = chunk_size or default_chunk_size(len(remaining), runner.workers, point_seconds, overhead, batch)
         # a chunk is named by its first point: unique across resumed runs too
         tasks = [ChunkTask(f"c{chunk[0]:06d}", [(i, _line_of(g, i), g.points[i]) for i in chunk], make_scene, N,
                            solve_options, stability, warm, predictor, initial, g.names, g.scales, batch)
