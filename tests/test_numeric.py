@@ -53,3 +53,12 @@ def test_errors():
     with pytest.raises(RuntimeError) as info:
         numeric.call(S, bad, (0,), stats=True)
     assert info.value.ipopt_stats == {}  # not the earlier call's
+
+
+def test_a_sparse_output_is_refused():
+    """The callers read an output's stored entries as its dense matrix: a sparse output
+    would be read wrong, so it is refused."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("diag", [x], [ca.diag(x)])  # 2×2 with 2 stored entries
+    with pytest.raises(ValueError, match="dense outputs only"):
+        numeric.call(f, [np.ones(2)])

@@ -19,9 +19,13 @@ import numpy as np
 
 def sizes(fn: ca.Function) -> tuple:
     """``(nnz_in, nnz_out)``: the number of stored entries of each input and output
-    (kept on the Function object, so that it goes with it)."""
+    (kept on the Function object, so that it goes with it); ``ValueError`` for a sparse
+    output, whose stored entries are not the dense matrix the callers read."""
     got = getattr(fn, "_rodopt_sizes", None)
     if got is None:
+        sparse = [fn.name_out(i) for i in range(fn.n_out()) if not fn.sparsity_out(i).is_dense()]
+        if sparse:  # its stored entries would not be the matrix rodopt reads
+            raise ValueError(f"{fn.name()}: numeric.call reads dense outputs only, not {', '.join(sparse)}")
         got = (tuple(fn.nnz_in(i) for i in range(fn.n_in())), tuple(fn.nnz_out(i) for i in range(fn.n_out())))
         try:
             fn._rodopt_sizes = got
