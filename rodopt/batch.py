@@ -24,11 +24,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from rodopt.nlp import numeric
 from rodopt.nlp.assemble import Timing, assemble
-from rodopt.nlp.batch import level_arrays
 from rodopt.nlp.cache import get_batch
-from rodopt.nlp.fused import fields, levels_function
 from rodopt.nlp.guess import start_point, warm_multipliers
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
@@ -37,6 +34,7 @@ from rodopt.nlp.richardson import (
     check_levels,
     extrapolated,
     level_failure,
+    level_numbers,
     level_shapes,
     levels_many,
     levels_start,
@@ -193,9 +191,7 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     if not (status.success and np.all(np.isfinite(x))):
         lone = [(k, f"the batch of {K}: {status.name}") for k in range(K)]
     elif levels and vectorised(sts[0]):
-        fused = levels_function(base, K, built=bnlp.expanded)  # a batch is built to be reused
-        got = (fields(fused, numeric.call(fused.fn, [x, P, lam])[0].reshape(K, -1).T) if fused is not None
-               else level_arrays(bnlp, x, P, lam))
+        got = level_numbers(base, x, P, lam, K, post=bnlp.post, built=bnlp.expanded)  # a batch is built for reuse
         out = levels_many(scenes, list(sts), base, x.reshape(K, n), P.reshape(K, -1), lam.reshape(K, m), got,
                           status, ipstats, timings)
         lone = [(k, f"in the batch of {K}: " + ("refused by rodopt's checks" if r is None else r.status))

@@ -176,8 +176,7 @@ def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(
             r[2] = 1e9
         return r, force, roundoff
     monkeypatch.setattr(Rich, "stationarity_many", refusing_the_third)
-    import rodopt.batch as Batch
-    real_fields = Batch.fields
+    real_fields = Rich.fields
 
     def fused_refusing_the_third(fused, out):  # the same residual, in the fused function's numbers
         f = real_fields(fused, out)
@@ -185,7 +184,7 @@ def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(
             f["r"] = f["r"].copy()
             f["r"][2] = 1e9
         return f
-    monkeypatch.setattr(Batch, "fields", fused_refusing_the_third)
+    monkeypatch.setattr(Rich, "fields", fused_refusing_the_third)
     first = rodopt.solve(cantilever(1.0), 16, richardson=3)
     many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3, 1.4)], 16, initial=first, batch=4,
                              richardson=3)
@@ -280,7 +279,7 @@ def test_vectorised_levels_give_the_per_point_result(monkeypatch, name, scene, o
     monkeypatch.setattr(Rich, "_fused_levels", spy)
     fast2 = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
     assert fused == [True]  # the stack was reused (expanded): the fused function, which accepted it
-    monkeypatch.setattr(Rich, "levels_function", lambda stack: None)
+    monkeypatch.setattr(Rich, "levels_function", lambda *a: None)
     numpy_path = rodopt.solve(scene, 8, richardson=3, initial=fast, **opts)
     assert fused == [True]  # levels_function refused: the numpy path
     assert slow.success and fast2.success and numpy_path.success and slow.status == fast2.status

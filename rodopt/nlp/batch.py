@@ -94,15 +94,6 @@ class LevelArrays(NamedTuple):
     dLdx: np.ndarray       #: ∇ₓL, (K, n)
 
 
-def level_arrays(bnlp: BatchNLP, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
-    """Every level's ``LevelArrays`` (one level for a single structure), from one CasADi
-    call of the mapped ``post``."""
-    n, m, q = bnlp.point_sizes
-    K = bnlp.K
-    out = numeric.call(bnlp.post, [x, p, lam_g])[0].reshape(K, -1).T  # (rows, K): a column per point
-    return arrays_of(bnlp.base, x.reshape(K, n), out)
-
-
 def arrays_of(base, X: np.ndarray, out: np.ndarray) -> list:
     """Every level's ``LevelArrays`` of K points of ``base`` (a ``RodNLP`` or a
     ``StackedNLP``, symbolic or compiled): ``X`` (K, n) their variables, ``out`` (rows,

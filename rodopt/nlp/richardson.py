@@ -222,12 +222,8 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     if vectorised(sts[0]) and status.success and np.all(np.isfinite(x)):
         # the common case, vectorised (as a batch of one): checked and combined from one
         # post call; a point it refuses takes the path below, which says why and retries
-        fused = levels_function(stack)  # None until the stack is reused (expanded)
-        if fused is not None:
-            got = fields(fused, numeric.call(fused.fn, [x, p, lam])[0].reshape(-1, 1))
-        else:
-            got = arrays_of(stack, x[None], numeric.call(stack.post, [x, p, lam])[0].reshape(-1, 1))
-        res = levels_many([scene], sts, stack, x[None], p[None], lam[None], got, status, ipstats, [timing])[0]
+        res = levels_many([scene], sts, stack, x[None], p[None], lam[None], level_numbers(stack, x, p, lam), status,
+                          ipstats, [timing])[0]
         if res is not None:
             return res
     x, lam, ipstats, spent, status, posts, viol = checked(*solved)
@@ -369,6 +365,27 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
     return out
 
 
+def level_numbers(stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, K: int = 1, post=None,
+                  built: bool = False):
+    """What ``levels_many`` checks, for K points of ``stack`` (``x``, ``p``, ``lam`` their
+    flat stacked vectors): the fused function's numbers (``rodopt.nlp.fused``: a reused
+    stack, or ``built`` for a batch's), else every level's ``LevelArrays`` from one call
+    of ``post`` (default ``stack.post``; a batch's mapped one for K points)."""
+    fused = levels_function(stack, K, built)
+    if fused is not None:
+        return fields(fused, numeric.call(fused.fn, [x, p, lam])[0].reshape(K, -1).T)
+    out = numeric.call(post if post is not None else stack.post, [x, p, lam])[0].reshape(K, -1).T
+    return arrays_of(stack, x.reshape(K, -1), out)
+
+
+def _placed(K: int, ok: np.ndarray, results: list) -> list:
+    """K entries: the ``results`` of the points ``ok`` (indices) in their places, None elsewhere."""
+    out: list = [None] * K
+    for k, res in zip(ok, results):
+        out[k] = res
+    return out
+
+
 def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, arrays: list,
                 status, ipstats: dict, timings: list) -> list:
     """The Richardson Results of K points of the levels ``sts`` (``stack``: their
@@ -407,10 +424,9 @@ def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, la
     energies = [(a.bending, a.twist, a.work) for a in arrays]
     for gap in branch_gaps(X, psi, energies):  # one branch, as branch_mismatch
         ok &= gap[0]
-    out: list = [None] * K
     ok = np.flatnonzero(ok)
     if not len(ok):
-        return out
+        return [None] * K
     Xr, dX = combine([Y[ok, :: 2**k] for k, Y in enumerate(X)])
     E = [combine([getattr(a, name)[ok] for a in arrays]) for name in ("bending", "twist", "work")]
     Dr, dD = combine([a.dLdp[ok] for a in arrays])
@@ -418,9 +434,7 @@ def levels_many(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, la
     done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status,
                               Levels(Xr, dX, *E, Dr, dD), theta0, frames0[ok, :, :, 1] if framed else None,
                               spin0[ok] if framed else None, viol[ok], ipstats, [timings[k] for k in ok])
-    for k, res in zip(ok, done):
-        out[k] = res
-    return out
+    return _placed(K, ok, done)
 
 
 def _fused_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, lam: np.ndarray, f: dict,
@@ -432,16 +446,13 @@ def _fused_levels(scenes: list, sts: list, stack, x: np.ndarray, p: np.ndarray, 
     ok &= ((f["v"] <= FEASIBILITY_TOL) & (f["r"] <= STATIONARITY_RTOL * f["force"] + f["roundoff"])).all(axis=1)
     for j in range(f["dx"].shape[1]):
         ok &= one_branch(f["dx"][:, j], f["de"][:, j], f["scale"][:, j], f["psi2"][:, j])
-    out: list = [None] * K
     ok = np.flatnonzero(ok)
     if not len(ok):
-        return out
+        return [None] * K
     c = Levels(f["X"][ok], f["dX"][ok], *((f[k][ok, 0], f[k][ok, 1]) for k in ("bending", "twist", "work")),
                f["dLdp"][ok], f["ddLdp"][ok])
     done = richardson_results([scenes[k] for k in ok], sts, stack, p[ok], x[ok], lam[ok], status, c,
                               f["theta"][ok] if "theta" in f else None, f["d2"][ok] if "d2" in f else None,
                               f["spin"][ok] if "spin" in f else None, f["v"].max(axis=1)[ok], ipstats,
                               [timings[k] for k in ok])
-    for k, res in zip(ok, done):
-        out[k] = res
-    return out
+    return _placed(K, ok, done)
