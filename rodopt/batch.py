@@ -37,6 +37,7 @@ from rodopt.nlp.richardson import (
     level_numbers,
     level_shapes,
     levels_many,
+    levels_multipliers,
     levels_start,
     vectorised,
 )
@@ -99,9 +100,11 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         batch NLP costs 0.1–3 s to build); the copies' results are dropped.  Default
         False: a short group is a call of its own size.
     **options
-        ``solve``'s keyword options.  Batching needs the default ``graph="mx"``,
-        ``jit=False`` and no ``seek``; scenes with self-contact or held far from the origin
-        are solved alone.
+        ``solve``'s keyword options.  Batching needs the default ``graph="mx"`` and no
+        ``seek``; scenes with self-contact or held far from the origin are solved alone.
+        With ``jit=True`` a batch maps the point's compiled library (built in
+        milliseconds once the point is compiled) instead of expanding K copies of its
+        graph (0.1–3 s).
 
     Returns
     -------
@@ -121,7 +124,7 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     else:
         starts = [initial] * len(scenes)
     opts = {**SOLVE_OPTIONS, **options}
-    alone = batch == 1 or opts["seek"] is not None or opts["graph"] != "mx" or opts["jit"]
+    alone = batch == 1 or opts["seek"] is not None or opts["graph"] != "mx"
     plans = [None if alone else _plan(scene, N, opts, s) for scene, s in zip(scenes, starts)]
     out: list = [None] * len(scenes)
     i = 0
@@ -173,7 +176,7 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     t0 = time.perf_counter()
     K = len(scenes)
     ipopt = ipopt_options(opts["tol"], opts["max_iter"], opts["verbose"], opts["ipopt"])
-    (bnlp, reused) = guarded_build(lambda: get_batch(list(sts), K, ipopt))
+    (bnlp, reused) = guarded_build(lambda: get_batch(list(sts), K, ipopt, opts["jit"]))
     base = bnlp.base
     levels = len(sts) > 1
     begun = [levels_start(base, list(sts), s, scene) if levels else start_point(base, sts[0], scene, s)
@@ -222,14 +225,15 @@ def _start_multipliers(starts: list, begun: list, sts: tuple, base) -> Optional[
     """The batch's start multipliers (K·m,) when every point starts exactly (``begun``)
     from a point of the same structure(s) with multipliers (``warm_multipliers``), else
     None."""
-    levels = getattr(base, "levels", None) or [base]
     out = []
     for s, (_, warm) in zip(starts, begun):
-        sols = s if isinstance(s, tuple) else (getattr(s, "levels", ()) or (getattr(s, "solution", s),))
-        lams = [warm_multipliers(q, st, lv) for q, st, lv in zip(sols, sts, levels)] if len(sols) == len(sts) else []
-        if not warm or not lams or any(lam is None for lam in lams):
+        if len(sts) > 1:
+            lam = levels_multipliers(base, list(sts), s)
+        else:
+            lam = warm_multipliers(s if isinstance(s, Solution) else getattr(s, "solution", None), sts[0], base)
+        if not warm or lam is None:
             return None
-        out.append(np.concatenate(lams))
+        out.append(lam)
     return np.concatenate(out)
 
 

@@ -108,3 +108,34 @@ def test_a_compiled_richardson_result_warm_starts_the_next_framed_point(cache):
     assert first.success and warm.success and warm.stats.warm_start and warm.stats.model == "framed"
     np.testing.assert_allclose(warm.positions, cold.positions, atol=1e-8)
     assert warm.twist_energy == pytest.approx(cold.twist_energy, rel=1e-7)
+
+
+def test_a_compiled_batch_maps_the_point_library_and_gives_the_symbolic_batch(cache):
+    """A batch of compiled points (``library_batch``) calls the point's own compiled
+    functions and derivatives, placed block-diagonally: no second library is compiled, and
+    the batch's points are the symbolic batch's (the same NLP and IPOPT iterates, up to
+    the round-off of compiled against interpreted evaluation), framed Richardson levels
+    and one planar level alike."""
+    def twisted(turns):
+        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+
+    def planar(alpha):
+        return R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -alpha, 0)))
+
+    for make, N, kw, values in ((twisted, 6, {"richardson": 2}, (0.22, 0.24, 0.26)),
+                                (planar, 20, {}, (2.1, 2.2, 2.3))):
+        first = R.solve(make(values[0] - 0.02), N, **kw)
+        scenes = [make(v) for v in values]
+        sym = R.solve_many(scenes, N, initial=first, batch=3, **kw)
+        jit = R.solve_many(scenes, N, initial=first, batch=3, jit=True, **kw)
+        for s, j in zip(sym, jit):
+            assert s.success and j.success and j.stats.extra["batch"] == s.stats.extra["batch"] | {
+                "ipopt_seconds": j.stats.extra["batch"]["ipopt_seconds"]}
+            assert j.stats.extra["batch"]["alone"] is None and "compiled" in j.stats.extra
+            assert j.stats.iterations == s.stats.iterations
+            np.testing.assert_allclose(j.positions, s.positions, rtol=0, atol=1e-11)
+            assert j.energy == pytest.approx(s.energy, abs=1e-12)
+            np.testing.assert_allclose(j.reactions["start"].force, s.reactions["start"].force, atol=1e-9)
+    # one library per point structure (the framed stack and the planar level), none per batch
+    assert len(list(cache.glob("*.so"))) == 2

@@ -110,3 +110,24 @@ def test_richardson_shape_order_against_the_reference(name, order):
     Ns = [12, 25, 50, 100]
     errs = [prob.compare(prob.solve(N, richardson=2)).shape_error for N in Ns]
     assert order(Ns, errs) > 2.7
+
+
+def test_richardson_levels_start_from_their_multipliers_when_ipopt_reads_them(monkeypatch):
+    """With IPOPT's ``warm_start_init_point`` the start's constraint multipliers are
+    read: a Richardson solve (framed levels, whose unit-director rows carry multipliers)
+    started from its own converged levels is converged where it starts, alone and in a
+    batch.  Without them IPOPT reads zero multipliers and has to iterate."""
+    import rodopt.nlp.richardson as rich
+
+    def twisted(turns):
+        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    warm = {"warm_start_init_point": "yes"}
+    first = R.solve(twisted(0.2), 8, richardson=2)
+    again = R.solve(twisted(0.2), 8, richardson=2, initial=first, ipopt=warm)
+    batch = R.solve_many([twisted(0.2)] * 2, 8, richardson=2, initial=first, ipopt=warm, batch=2)
+    assert again.success and again.stats.iterations == 0
+    assert [b.stats.iterations for b in batch] == [0, 0] and batch[0].stats.extra["batch"]["alone"] is None
+    monkeypatch.setattr(rich, "levels_multipliers", lambda *args: None)
+    zeros = R.solve(twisted(0.2), 8, richardson=2, initial=first, ipopt=warm)
+    assert zeros.success and zeros.stats.iterations >= 1

@@ -118,8 +118,18 @@ def _secant(prev, last, params: dict, names: tuple, scales: dict):
     for u, v in zip(a, b):  # keep the predicted nodes out of the obstacles (see feasible_step)
         if v.structure.contact or v.structure.self_contact:
             w = feasible_step(v, v.x - u.x, v.p - u.p, w)
-    out = tuple(Solution(v.structure, v.x + (v.x - u.x) * w, v.p + (v.p - u.p) * w, v.lam_g) for u, v in zip(a, b))
+    out = tuple(Solution(v.structure, v.x + (v.x - u.x) * w, v.p + (v.p - u.p) * w, _lam_ahead(u, v, w))
+                for u, v in zip(a, b))
     return out if r1.levels else out[0]
+
+
+def _lam_ahead(u, v, w: float):
+    """The constraint multipliers predicted by the secant (weight ``w`` ahead of ``v``),
+    read by IPOPT only with ``warm_start_init_point``: extrapolated for equality rows
+    only (a contact row's multiplier keeps its sign and is left as it was)."""
+    if v.structure.contact or v.structure.self_contact or u.lam_g is None or v.lam_g is None:
+        return v.lam_g
+    return v.lam_g + (v.lam_g - u.lam_g) * w
 
 
 def _quadratic(older, prev, last, group: list, names: tuple, scales: dict) -> Optional[list]:
@@ -143,9 +153,13 @@ def _quadratic(older, prev, last, group: list, names: tuple, scales: dict) -> Op
         return [_secant(prev, last, params, names, scales) for params in group]
     s = np.array(s)
     W = np.column_stack([(s - sa) * (s + 1.0) / (-sa), (s - sa) * s / (1.0 + sa), (s + 1.0) * s / ((sa + 1.0) * sa)])
-    levels = [(c.structure, W @ np.vstack([c.x, b.x, a.x]), W @ np.vstack([c.p, b.p, a.p]), c.lam_g)
+    def ahead(a, b, c):  # the multipliers too (read by IPOPT with warm_start_init_point)
+        lams = (c.lam_g, b.lam_g, a.lam_g)
+        return [c.lam_g] * len(s) if any(v is None for v in lams) else W @ np.vstack(lams)
+
+    levels = [(c.structure, W @ np.vstack([c.x, b.x, a.x]), W @ np.vstack([c.p, b.p, a.p]), ahead(a, b, c))
               for a, b, c in zip(A, B, C)]
-    out = [tuple(Solution(st, X[k], P[k], lam) for st, X, P, lam in levels) for k in range(len(group))]
+    out = [tuple(Solution(st, X[k], P[k], lam[k]) for st, X, P, lam in levels) for k in range(len(group))]
     return out if r1.levels else [o[0] for o in out]
 
 

@@ -25,6 +25,7 @@ from rodopt.discrete.geometry import cross
 
 from . import numeric
 from .build import PostValues
+from .compiled import is_compiled, library_batch
 from .ipopt import EXPAND_LIMIT, bounds_arrays, solver_options
 from .parameters import param_slices
 from .stack import split_levels
@@ -35,8 +36,10 @@ class BatchNLP:
 
     Parameters
     ----------
-    base : RodNLP or StackedNLP
-        One point's NLP (symbolic: ``x``, ``p``, ``f``, ``g``, ``lam_g``, ``post``).
+    base : RodNLP, StackedNLP, CompiledNLP or CompiledStack
+        One point's NLP: symbolic (``x``, ``p``, ``f``, ``g``, ``lam_g``, ``post``; the
+        batch is one map of its graph, expanded to SX) or compiled (``library_batch``:
+        the map of its library's functions and derivatives).
     K : int
         Number of points.
     ipopt : dict
@@ -52,12 +55,19 @@ class BatchNLP:
 
     def __init__(self, base, K: int, ipopt: dict) -> None:
         self.base, self.K = base, int(K)
-        n, m, q = base.n_var, base.n_con, int(base.p.numel())
+        n, m = base.n_var, base.n_con
+        self.n_var, self.n_con = n * K, m * K
+        self.bounds = bounds_arrays(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
+        if is_compiled(base):  # the point's compiled functions, mapped (built in milliseconds)
+            self.solver, self.post = library_batch(base, K, ipopt)
+            self.point_sizes = (n, m, int(self.post.nnz_in(1)) // K)
+            self.expanded = False
+            return
+        q = int(base.p.numel())
         self.point_sizes = (n, m, q)
         point = ca.Function("point", [base.x, base.p], [base.f, base.g])
         X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
         f, g = point.map(K)(ca.reshape(X, n, K), ca.reshape(P, q, K))
-        self.n_var, self.n_con = n * K, m * K
         # expanded to SX up to EXPAND_LIMIT variables (as a reused single NLP is): the batch's
         # gradient and Hessian then cost about half and a quarter of the MX map's (the
         # 16-point N = 16/32/64 cantilever: IPOPT call 6.6 → 4.8 ms), for 0.14 s of build
@@ -67,7 +77,6 @@ class BatchNLP:
                                 {"x": X, "p": P, "f": ca.sum2(f), "g": ca.reshape(g, m * K, 1)},
                                 {**solver_options(ipopt), "expand": self.expanded})
         self.post = (base.post.expand() if self.expanded else base.post).map(K)
-        self.bounds = bounds_arrays(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """Every point's ``PostValues`` (a list per point of one per level for a stack),

@@ -51,14 +51,15 @@ def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple:
     return cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)
 
 
-def get_batch(structures: list, K: int, ipopt: dict) -> tuple:
+def get_batch(structures: list, K: int, ipopt: dict, jit: bool = False) -> tuple:
     """The ``BatchNLP`` of K points of these structures (one, or Richardson levels) and
-    whether it was cached (always symbolic: a batch maps the point's MX graph)."""
+    whether it was cached: a map of the point's symbolic graph, or with ``jit`` of its
+    compiled library (``rodopt.nlp.compiled.library_batch``)."""
     def build():
-        base = (get_nlp(structures[0], ipopt)[0] if len(structures) == 1
-                else get_stacked(structures, ipopt)[0])
+        base = (get_nlp(structures[0], ipopt, jit=jit)[0] if len(structures) == 1
+                else get_stacked(structures, ipopt, jit)[0])
         return BatchNLP(base, K, ipopt)
-    return cached(("batch", tuple(structures), int(K), tuple(sorted(ipopt.items()))), build)
+    return cached(("batch", tuple(structures), int(K), tuple(sorted(ipopt.items())), jit), build)
 
 
 def clear_cache() -> None:

@@ -54,7 +54,7 @@ from .assemble import (
 from .batch import angles_many, arrays_of, directors_many, positions_many, spins_many, tangents_many
 from .cache import get_stacked
 from .fused import fields, levels_function, vectorised
-from .guess import default_states, initial_state, resampled, state_from_curve, warm_start
+from .guess import default_states, initial_state, resampled, state_from_curve, warm_multipliers, warm_start
 from .ipopt import guarded_build, run_solver
 from .parameters import bending_scale
 from .stack import combine
@@ -189,6 +189,17 @@ def start_of(stack, sts: list, initial, scene) -> Optional[np.ndarray]:
     return None if any(x is None for x in xs) else np.concatenate(xs)
 
 
+def levels_multipliers(stack, sts: list, initial) -> Optional[np.ndarray]:
+    """The stacked constraint multipliers (stack.n_con,) of a Richardson ``Result`` of
+    the same levels or of a tuple of one ``Solution`` per level (``warm_multipliers`` of
+    each level), else None."""
+    levels = initial if isinstance(initial, tuple) else getattr(initial, "levels", ())
+    if len(levels) != len(sts):
+        return None
+    lams = [warm_multipliers(sol, st, lv) for sol, st, lv in zip(levels, sts, stack.levels)]
+    return None if any(lam is None for lam in lams) else np.concatenate(lams)
+
+
 def levels_start(stack, sts: list, initial, scene) -> tuple:
     """The stacked start ``(x0, warm)``: a Richardson Result's exact levels (``start_of``),
     else every level from ``initial`` as a curve."""
@@ -206,9 +217,9 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
     stack, reused = guarded_build(lambda: get_stacked(sts, ipopt, jit))
     build = 0.0 if reused else time.perf_counter() - t0
 
-    def run(x0):
+    def run(x0, lam0=None):
         t1 = time.perf_counter()
-        x, lam, ipstats, status = run_solver(stack, x0, p)
+        x, lam, ipstats, status = run_solver(stack, x0, p, lam0)
         return x, lam, ipstats, time.perf_counter() - t1, status
 
     def checked(x, lam, ipstats, spent, status):
@@ -216,7 +227,9 @@ def solve_levels(scene, sts: list, p: np.ndarray, initial, ipopt: dict, jit: boo
         return (x, lam, ipstats, spent, *check_levels(stack, x, p, lam, status, posts))
 
     x0, warm = levels_start(stack, sts, initial, scene)
-    solved = run(x0)
+    # the multipliers too, when IPOPT is told to read them
+    solved = run(x0, levels_multipliers(stack, sts, initial) if warm and ipopt.get("warm_start_init_point") == "yes"
+                 else None)
     x, lam, ipstats, spent, status = solved
     timing = Timing(build, spent, reused, warm)
     if vectorised(sts[0]) and status.success and np.all(np.isfinite(x)):
