@@ -42,6 +42,7 @@ import os
 import pstats
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -68,21 +69,25 @@ TARGET = 1e-6
 TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
+#: IPOPT reads the start's multipliers (the sweep's predictors extrapolate them too)
+WARM = {"warm_start_init_point": "yes"}
 #: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), one
-#: point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 4, 8, 16, and
+#: point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 8, 16;
 #: IPOPT's ``tol`` (default 1e-10) loosened as solve_bvp's is, where the target allows
-#: (rodopt's own feasibility and stationarity checks are unchanged)
-CANDIDATES = ((32, {"richardson": 2, "batch": 1}), (48, {"richardson": 2, "batch": 1}),
-              (12, {"richardson": 3, "batch": 1}), (12, {"richardson": 3, "batch": 8}),
-              (12, {"richardson": 3, "batch": 1, "tol": 1e-7}), (12, {"richardson": 3, "batch": 4, "tol": 1e-7}),
-              (12, {"richardson": 3, "batch": 8, "tol": 1e-7}), (12, {"richardson": 3, "batch": 16, "tol": 1e-7}),
-              (11, {"richardson": 3, "batch": 4, "tol": 1e-7}), (11, {"richardson": 3, "batch": 8, "tol": 1e-7}),
+#: (rodopt's own feasibility and stationarity checks are unchanged); the start's
+#: multipliers read (``WARM``); the NLP compiled (``jit``: into a cache directory made
+#: for this run, so the first pass pays the compilation)
+CANDIDATES = ((12, {"richardson": 3, "batch": 1}), (32, {"richardson": 2, "batch": 1}), (128, {"batch": 1}),
               (16, {"richardson": 3, "batch": 1}),
-              (128, {"batch": 1}),
-              # compiled to C (the on-disk cache; compiled in the untimed pass)
-              (12, {"richardson": 3, "batch": 1, "jit": True}),
-              (12, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}),
-              (11, {"richardson": 3, "batch": 1, "jit": True, "tol": 1e-7}))
+              (12, {"richardson": 3, "batch": 1, "tol": 1e-7}), (12, {"richardson": 3, "batch": 8, "tol": 1e-7}),
+              (11, {"richardson": 3, "batch": 8, "tol": 1e-7}),
+              (11, {"richardson": 3, "batch": 8, "tol": 1e-7, "ipopt": WARM}),
+              (12, {"richardson": 3, "batch": 8, "tol": 1e-7, "ipopt": WARM}),
+              (11, {"richardson": 3, "batch": 1, "tol": 1e-7, "jit": True, "ipopt": WARM}),
+              (11, {"richardson": 3, "batch": 8, "tol": 1e-7, "jit": True}),
+              (11, {"richardson": 3, "batch": 8, "tol": 1e-7, "jit": True, "ipopt": WARM}),
+              (11, {"richardson": 3, "batch": 16, "tol": 1e-7, "jit": True, "ipopt": WARM}),
+              (12, {"richardson": 3, "batch": 8, "tol": 1e-7, "jit": True, "ipopt": WARM}))
 
 
 def bend(P: float) -> rodopt.Scene:
@@ -96,6 +101,7 @@ def label(N: int, opts: dict) -> str:
     r = opts.get("richardson")
     text = f"N = {N}" + (f", Richardson {'N, 2N' if r == 2 else 'N, 2N, 4N'}" if r else "")
     return (text + f", batch {opts.get('batch', 'default')}" + (", jit" if opts.get("jit") else "")
+            + (", warm multipliers" if (opts.get("ipopt") or {}).get("warm_start_init_point") == "yes" else "")
             + (f", tol {opts['tol']:g}" if "tol" in opts else ""))
 
 
@@ -191,6 +197,8 @@ def main() -> None:
                     help="before each repeat, wait up to S seconds for other jobs to leave the cores idle")
     args = ap.parse_args()
     points = 50 if args.quick else POINTS
+    # compiled NLPs (jit) into a new cache: the build column then includes each compilation
+    os.environ["RODOPT_CACHE"] = tempfile.mkdtemp(prefix="rodopt-sweep-3d-")
     rep = 2 if args.quick else args.repeat
     loads = np.linspace(P_MIN, P_MAX, points)
     info = machine()
@@ -316,7 +324,8 @@ def main() -> None:
           "P's mesh and solution; its tolerance (tol = bc_tol) the largest of the ladder "
           f"{', '.join(f'{t:g}' for t in BVP_TOLS)} that meets the target.  rodopt: `rodopt.sweep(bend, "
           "{'P': loads}, N, workers=1, stability=False, ...)` in this process, warm-started along P, its "
-          "NLP built before the timed runs.", "",
+          "NLP built before the timed runs (with `jit`, compiled into a cache directory made for the run: "
+          "the first points' build time includes the compilation).", "",
           f"Target error: worst tip error ≤ {TARGET:g} L.  Throughput target: rodopt ≥ 3× the solve_bvp "
           "loop's points/s.", "",
           "## Result", "",

@@ -139,3 +139,39 @@ def test_a_compiled_batch_maps_the_point_library_and_gives_the_symbolic_batch(ca
             np.testing.assert_allclose(j.reactions["start"].force, s.reactions["start"].force, atol=1e-9)
     # one library per point structure (the framed stack and the planar level), none per batch
     assert len(list(cache.glob("*.so"))) == 2
+
+
+@pytest.mark.parametrize("make", [
+    lambda: R.Scene(R.Rod(1.0, (1.0, 1.3), 0.7, natural_curvature=(0.0, 0.8)),
+                    start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)), end=R.Free(force=(0.0, 0.0, 1.5))),
+    lambda: R.Scene(R.Rod(1.0, 1.0, 1.0, natural_curvature=(1.5, 0.0)), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+                    end=R.Pin((0.8, 0.2, 0.0)))], ids=["framed, curved, anisotropic", "planar, pinned"])
+def test_a_compiled_stack_checks_its_levels_with_its_compiled_levels_function(cache, make):
+    """A compiled Richardson stack carries the fused levels function (``rodopt.nlp.fused``)
+    in its library: its numbers at a point are the symbolic function's to round-off, and
+    a jit solve checks its levels with it (the same Result as the symbolic solve)."""
+    from rodopt.batch import SOLVE_OPTIONS
+    from rodopt.nlp import numeric
+    from rodopt.nlp.cache import get_stacked
+    from rodopt.nlp.fused import fields, levels_function
+    from rodopt.nlp.ipopt import ipopt_options
+    scene = make()
+    sym = R.solve(scene, 6, richardson=3)
+    jit = R.solve(scene, 6, richardson=3, jit=True)
+    sts = [sol.structure for sol in sym.levels]
+    ipopt = ipopt_options(*(SOLVE_OPTIONS[k] for k in ("tol", "max_iter", "verbose", "ipopt")))
+    stack, reused = get_stacked(sts, ipopt, jit=True)
+    assert reused
+    assert stack.compiled_levels is not None and levels_function(stack) is stack.compiled_levels
+    x = np.concatenate([s.x for s in jit.levels])
+    lam = np.concatenate([s.lam_g for s in jit.levels])
+    p = jit.levels[0].p
+    symbolic = get_stacked(sts, ipopt)[0]
+    one = levels_function(symbolic, built=True)
+    a = fields(stack.compiled_levels, numeric.call(stack.compiled_levels.fn, [x, p, lam])[0].reshape(1, -1).T)
+    b = fields(one, numeric.call(one.fn, [x, p, lam])[0].reshape(1, -1).T)
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_allclose(a[k], b[k], rtol=1e-12, atol=1e-14, err_msg=k)
+    assert jit.success and sym.success
+    np.testing.assert_allclose(jit.positions, sym.positions, rtol=0, atol=1e-11)

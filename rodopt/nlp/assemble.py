@@ -21,6 +21,7 @@ from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 from . import stability as stab
 from .build import RodNLP
 from .cache import cached
+from .checks import EPS10, FORCE_INDEX, bound_flags
 from .end_loads import rotation_failure
 from .parameters import FIXED_SIZE, bending_scale, param_slices, scene_parameters
 from .state import EdgeState
@@ -39,9 +40,6 @@ FEASIBILITY_TOL = 1e-7
 #: Bound-active components are excluded (their multipliers are IPOPT's bound
 #: multipliers, not returned).
 STATIONARITY_RTOL = 1e-4
-_FORCE_PARAMS = ("force_s", "force_e", "moment_e", "load")
-FORCE_INDEX = np.concatenate([np.arange(param_slices()[k].start, param_slices()[k].stop) for k in _FORCE_PARAMS])
-EPS10 = 10.0 * np.finfo(float).eps
 
 
 def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
@@ -77,16 +75,6 @@ def violation_many(nlp, x: np.ndarray, g: np.ndarray) -> np.ndarray:
     if bounded:  # infinite bounds are never violated
         viol = np.maximum(viol, np.max(np.maximum(nlp.lbx - x, x - nlp.ubx), axis=1, initial=0.0))
     return viol
-
-
-def bound_flags(nlp) -> tuple:
-    """Whether ``nlp`` has a finite variable bound, and constraint rows (computed once
-    per NLP: the checks run at every point of a sweep)."""
-    flags = nlp.__dict__.get("_bound_flags")
-    if flags is None:
-        flags = nlp.__dict__["_bound_flags"] = (bool(np.isfinite(nlp.lbx).any() or np.isfinite(nlp.ubx).any()),
-                                                len(nlp.lbg) > 0)
-    return flags
 
 
 def checked_status(status: Status, finite: bool, viol: float,

@@ -44,6 +44,7 @@ import numpy as np
 
 from . import numeric
 from .build import PostValues, RodNLP, pack, unpack, variable_layout
+from .fused import Fused, levels_function
 from .ipopt import bounds_arrays, solver_options
 from .stack import StackedNLP, split_levels, stack_layout
 from .structure import Structure
@@ -110,9 +111,9 @@ def _level_meta(lv) -> dict:
             "pair_rows": _rows_meta(lv.pair_rows), "post_sizes": lv.post_sizes}
 
 
-def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> Path:
-    """Generate, compile and store the library and metadata of ``key``; returns the path
-    of the library."""
+def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fused: Optional[Fused] = None) -> Path:
+    """Generate, compile and store the library and metadata of ``key`` (with ``fused``,
+    the stack's levels function too); returns the path of the library."""
     out = _private_dir()
     cc = shlex.split(os.environ.get("CC", "cc")) or ["cc"]
     if shutil.which(cc[0]) is None:
@@ -124,18 +125,33 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list) -> 
             os.chdir(tmp)
             solver.generate_dependencies("nlp.c", {"with_header": False})
             post.generate("post.c", {"with_header": False})
+            if fused is not None:
+                fused.fn.generate("levels.c", {"with_header": False})
         finally:
             os.chdir(cwd)
+        sources = ["nlp.c", "post.c"] + (["levels.c"] if fused is not None else [])
+        # each source compiled on its own (in parallel: the solver's is the long one), then linked
+        jobs = [subprocess.Popen([*cc, "-O1", "-fPIC", "-c", c, "-o", c[:-2] + ".o"], cwd=tmp,
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for c in sources]
+        failed = [(job, job.communicate()[0]) for job in jobs]
+        failed = [text for job, text in failed if job.returncode != 0]
         lib = Path(tmp) / f"{key}.so"
-        run = subprocess.run([*cc, "-O1", "-fPIC", "-shared", "nlp.c", "post.c", "-o", lib.name, "-lm"],
-                             cwd=tmp, capture_output=True, text=True)
-        if run.returncode != 0:
+        if not failed:
+            run = subprocess.run([*cc, "-shared", *[c[:-2] + ".o" for c in sources], "-o", lib.name, "-lm"],
+                                 cwd=tmp, capture_output=True, text=True)
+            if run.returncode != 0:
+                failed = [run.stderr or run.stdout]
+        if failed:
             raise ValueError(f"jit=True: compiling the NLP with {' '.join(cc)!r} failed: "
-                             f"{(run.stderr or run.stdout).strip()[-400:]}")
+                             f"{failed[0].strip()[-400:]}")
         os.chmod(lib, 0o600)
         os.replace(lib, out / lib.name)  # the library first: the metadata marks completion
         meta = Path(tmp) / f"{key}.json"
-        meta.write_text(json.dumps({"levels": [_level_meta(lv) for lv in levels]}))
+        info = {"levels": [_level_meta(lv) for lv in levels]}
+        if fused is not None:
+            info["fused"] = {"levels": fused.levels,
+                             "layout": {name: [sl.start, sl.stop] for name, sl in fused.layout.items()}}
+        meta.write_text(json.dumps(info))
         os.chmod(meta, 0o600)
         os.replace(meta, out / meta.name)
     return out / f"{key}.so"
@@ -209,8 +225,11 @@ class CompiledNLP(NumericLevel):
 class CompiledStack:
     """A ``StackedNLP`` (Richardson levels in one NLP) from a compiled library."""
 
-    def __init__(self, levels: list, solver: ca.Function, post: ca.Function) -> None:
+    def __init__(self, levels: list, solver: ca.Function, post: ca.Function,
+                 compiled_levels: Optional[Fused] = None) -> None:
         self.levels, self.solver, self.post = levels, solver, post
+        #: the stack's levels function from the library (``rodopt.nlp.fused``), if written
+        self.compiled_levels = compiled_levels
         stack_layout(self, levels)
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
@@ -267,14 +286,18 @@ def _load(key: str, structures: list, ipopt: dict, graph: str):
     lib, meta_path = out / f"{key}.so", out / f"{key}.json"
     for f in (lib, meta_path):
         check_private(f)
-    meta = json.loads(meta_path.read_text())["levels"]
+    info = json.loads(meta_path.read_text())
+    meta = info["levels"]
     solver = ca.nlpsol("rodopt", "ipopt", str(lib), solver_options(ipopt))
     post = ca.external("post", str(lib))
     if len(structures) == 1:
         nlp = CompiledNLP(structures[0], meta[0], post, graph, solver)
     else:
+        fused = info.get("fused")
         nlp = CompiledStack([NumericLevel(st, m, None, graph) for st, m in zip(structures, meta)],
-                            solver, post)
+                            solver, post, None if fused is None else Fused(
+                                ca.external("rodopt_levels", str(lib)),
+                                {name: slice(*ab) for name, ab in fused["layout"].items()}, fused["levels"]))
     nlp.path = lib
     return nlp
 
@@ -296,7 +319,9 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
         # 462 variables) evaluates its Lagrangian Hessian in 86 µs, against 600 µs in
         # CasADi's SX virtual machine (an MX graph stays as it is where it does not expand)
         sym.expand()
-        _compile(key, sym.solver, sym.post, levels)
+        # a stack's levels function too (rodopt.nlp.fused: its checks and Romberg table)
+        _compile(key, sym.solver, sym.post, levels,
+                 levels_function(sym, 1, built=True) if len(structures) > 1 else None)
 
     entry = [_private_dir() / f"{key}{ext}" for ext in (".so", ".json")]
     origin = "loaded"

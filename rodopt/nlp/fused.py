@@ -9,7 +9,8 @@ quantities once as an SX graph of ``(x, p, λ)`` — the levels' post-processing
 (``RodNLP.post``) inlined — so one evaluation (mapped over the K points of a batch) gives
 them all; the decisions (the tolerances, the branch test) stay in numpy, on the numbers
 this function returns, exactly as ``levels_many`` takes them.  Only the planar and framed
-models are written (``vectorised``); a compiled stack keeps the numpy path.
+models are written (``vectorised``); a compiled stack has it compiled into its library
+(``rodopt.nlp.compiled``).
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from typing import NamedTuple, Optional
 import casadi as ca
 import numpy as np
 
-from .assemble import EPS10, FORCE_INDEX, bound_flags
+from .checks import EPS10, FORCE_INDEX, bound_flags
 from .parameters import param_slices
 from .stack import combine
 
@@ -189,17 +190,21 @@ def vectorised(st) -> bool:
 
 
 def levels_function(stack, K: int = 1, built: bool = False) -> Optional[Fused]:
-    """The ``Fused`` levels function of the symbolic ``StackedNLP`` ``stack`` for K points
-    (``fn`` mapped K times; built once per stack and K, then kept on the stack), or None
-    where it is not written (a compiled stack, the spatial model, an end load) or the
-    stack has not been expanded (``rodopt.nlp.cache``: a stack solved once keeps the
-    numpy path and does not pay for this graph) unless ``built`` (a batch's stack, whose
-    batch is built to be reused)."""
+    """The ``Fused`` levels function of the ``StackedNLP`` ``stack`` for K points (``fn``
+    mapped K times; built once per stack and K, then kept on the stack; a compiled stack's
+    ``compiled_levels``, from its library), or None where it is not written (the spatial
+    model, an end load, a compiled stack without it) or the symbolic stack has not been
+    expanded (``rodopt.nlp.cache``: a stack solved once keeps the numpy path and does not
+    pay for this graph) unless ``built`` (a batch's stack, whose batch is built to be
+    reused)."""
     post = getattr(stack, "post", None)
-    if (post is None or not hasattr(stack, "levels") or not hasattr(stack, "x")
-            or not vectorised(stack.levels[0].st) or not (built or post.is_a("SXFunction"))):
+    compiled = getattr(stack, "compiled_levels", None)  # a compiled stack's, from its library
+    if compiled is None and (post is None or not hasattr(stack, "levels") or not hasattr(stack, "x")
+                             or not vectorised(stack.levels[0].st) or not (built or post.is_a("SXFunction"))):
         return None
     cache = stack.__dict__.setdefault("_fused", {})
+    if compiled is not None:
+        cache.setdefault(1, compiled)
     if K not in cache:
         if 1 not in cache:
             try:
