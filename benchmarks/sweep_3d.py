@@ -65,7 +65,8 @@ L, B, C = R * math.pi / 4, E / 12, E / 2 * J
 POINTS, P_MIN, P_MAX = 200, 3.0, 600.0
 #: the worst tip error over the family, relative to L (the planar benchmark's 1e-6 on a unit rod)
 TARGET = 1e-6
-#: how many of the settings that meet the target are timed (the fastest of an untimed pass)
+#: how many of the settings that meet the target are timed (the fastest of an untimed pass,
+#: one of them the fastest without jit)
 TIMED = 4
 REFERENCE_TOL = 1e-10
 BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
@@ -258,7 +259,10 @@ def main() -> None:
     meeting = sorted((a for a in acc if a["error"] <= TARGET), key=lambda a: -a["points_per_second"])
     if not meeting:
         raise SystemExit("no rodopt setting meets the target")
-    timed_settings = meeting[:TIMED]  # the fastest in the untimed pass
+    # the fastest in the untimed pass, and the fastest without a C compiler (no jit)
+    plain = next((a for a in meeting if not a["options"].get("jit")), None)
+    timed_settings = meeting[:TIMED - 1] + ([plain] if plain is not None and plain not in meeting[:TIMED - 1]
+                                            else meeting[TIMED - 1:TIMED])
 
     # --- interleaved repeats: solve_bvp, setting 1, solve_bvp, setting 2, ..., solve_bvp;
     # each rodopt rate over the geometric mean of the solve_bvp rates just before and after
@@ -342,7 +346,10 @@ def main() -> None:
            f"after it; medians (min–max).  Timed: the {len(timed_settings)} settings that met the target "
            "fastest in the untimed pass below.  The fastest rodopt setting that "
            f"meets the error target, {best}, runs at {med(ratios[best]):.2f}× the solve_bvp loop's rate: the "
-           f"3× target is {'met' if verdict else 'NOT met'}.", "",
+           f"3× target is {'met' if verdict else 'NOT met'}."
+           + (f"  Without a C compiler (no `jit`) the fastest, {plain['label']}, runs at "
+              f"{med(ratios[plain['label']]):.2f}× ({fmt_range(ratios[plain['label']], '{:.2f}')})."
+              if plain is not None else ""), "",
            "## Accuracy and untimed rates of every setting tried", "",
            "| setting | model | worst tip error / L | mean IPOPT iterations | IPOPT call, median ms | "
            "point, median ms | points/s (one untimed pass, NLPs built) | first points, building the NLPs, s |",

@@ -175,3 +175,26 @@ def test_a_compiled_stack_checks_its_levels_with_its_compiled_levels_function(ca
         np.testing.assert_allclose(a[k], b[k], rtol=1e-12, atol=1e-14, err_msg=k)
     assert jit.success and sym.success
     np.testing.assert_allclose(jit.positions, sym.positions, rtol=0, atol=1e-11)
+
+
+def test_only_small_non_planar_nlps_are_compiled_from_their_sx_graph(monkeypatch):
+    """``expand_for_compiling``: a framed NLP is generated from its expanded graph (its C
+    evaluates the Hessian several times faster), a planar one and one over
+    ``SX_COMPILE_LIMIT`` instructions from the MX graph (the solver left as it was)."""
+    from rodopt.nlp.build import RodNLP
+    from rodopt.nlp.structure import structure_of
+    framed = R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                     end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2))
+    ipopt = {"print_level": 0, "sb": "yes"}
+    st = structure_of(framed, 8)
+    sym = RodNLP(st, ipopt)
+    assert st.model == "framed" and compiled.expand_for_compiling(sym, st)
+    assert sym.solver.get_function("nlp_hess_l").is_a("SXFunction")
+    planar = structure_of(SCENE, 8)
+    sym = RodNLP(planar, ipopt)
+    before = sym.solver
+    assert not compiled.expand_for_compiling(sym, planar) and sym.solver is before
+    monkeypatch.setattr(compiled, "SX_COMPILE_LIMIT", 10)
+    sym = RodNLP(st, ipopt)
+    before, post = sym.solver, sym.post
+    assert not compiled.expand_for_compiling(sym, st) and sym.solver is before and sym.post is post

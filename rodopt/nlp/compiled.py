@@ -238,6 +238,13 @@ class CompiledStack:
 
 #: the library's functions a batch of its point maps (``library_batch``)
 POINT_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+#: the most SX instructions (of ``POINT_FUNCTIONS``) a compiled NLP is generated from; a
+#: larger or planar one is generated from its MX graph.  The 45° bend's Richardson stack
+#: (N = 11/22/44, 462 variables; ≈ 230 000 instructions, ≈ 30 s at -O1 on 2 cores) then
+#: evaluates its Lagrangian Hessian in 86 µs, against 600 µs in CasADi's SX virtual
+#: machine.  The planar model's derivatives are cheap either way (N = 800: the same warm
+#: solve, for 12.6 s of compilation from SX against 0.4 s from MX)
+SX_COMPILE_LIMIT = 300_000
 
 
 def is_compiled(nlp) -> bool:
@@ -302,6 +309,23 @@ def _load(key: str, structures: list, ipopt: dict, graph: str):
     return nlp
 
 
+def expand_for_compiling(sym, st: Structure) -> bool:
+    """Generate the C of ``sym`` (a symbolic ``RodNLP`` or ``StackedNLP`` of structure
+    ``st``) from its expanded (SX) graph where that pays (``SX_COMPILE_LIMIT``): a framed
+    or spatial NLP whose expanded functions are small enough to compile in about half a
+    minute.  True if ``sym`` was expanded."""
+    if st.model == "planar":
+        return False
+    solver, post = sym.solver, sym.post
+    if not sym.expand():
+        return False
+    size = sum(sym.solver.get_function(name).n_instructions() for name in POINT_FUNCTIONS)
+    if size > SX_COMPILE_LIMIT:  # the MX graph's C instead: seconds to compile, not minutes
+        sym.solver, sym.post = solver, post
+        return False
+    return True
+
+
 def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
     """The compiled NLP of one structure (``CompiledNLP``) or of stacked Richardson levels
     (``CompiledStack``): loaded from the cache, or built, compiled and stored first."""
@@ -315,10 +339,7 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
         else:
             sym = StackedNLP(structures, ipopt)
             levels = sym.levels
-        # the C of the expanded (SX) graph: the 45° bend's Richardson stack (N = 11/22/44,
-        # 462 variables) evaluates its Lagrangian Hessian in 86 µs, against 600 µs in
-        # CasADi's SX virtual machine (an MX graph stays as it is where it does not expand)
-        sym.expand()
+        expand_for_compiling(sym, structures[0])
         # a stack's levels function too (rodopt.nlp.fused: its checks and Romberg table)
         _compile(key, sym.solver, sym.post, levels,
                  levels_function(sym, 1, built=True) if len(structures) > 1 else None)
