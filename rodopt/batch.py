@@ -64,15 +64,22 @@ BATCH_3D = 1
 #: points per call by default (the build of a batch of 4 pays after ≈ 1400–2300 points)
 LONG_3D = 4000
 BATCH_3D_LONG = 4
+#: the default for compiled 3D points (``jit=True``): a batch maps the point's compiled
+#: library (built in milliseconds), and 8 points per call was the 45° bend's fastest
+#: (1.2 IPOPT iterations a point from the quadratic predictor; 1.8 with 16)
+BATCH_3D_JIT = 8
 
 
-def default_batch(model: str, points_per_worker: float) -> int:
+def default_batch(model: str, points_per_worker: float, jit: bool = False) -> int:
     """Points per IPOPT call in a sweep whose points are solved in ``model`` and each of
     whose workers gets ``points_per_worker`` points: ``BATCH`` for planar points, whose
-    batch builds in ≈ 0.1 s; for 3D ones ``BATCH_3D`` unless the sweep is long enough for
-    a batch's build (seconds) to pay (``LONG_3D``)."""
+    batch builds in ≈ 0.1 s; for 3D ones compiled (``jit``) ``BATCH_3D_JIT``, whose batch
+    maps the point's library in milliseconds; otherwise ``BATCH_3D`` unless the sweep is
+    long enough for a batch's build (seconds) to pay (``LONG_3D``)."""
     if model == "planar":
         return BATCH
+    if jit:
+        return BATCH_3D_JIT
     return BATCH_3D_LONG if points_per_worker >= LONG_3D else BATCH_3D
 
 

@@ -324,9 +324,11 @@ def test_the_sweep_batches_3d_points_only_where_the_build_pays():
     """``default_batch``: planar points 16 per call (their batch builds in ≈ 0.1 s); 3D
     points one per call unless each worker gets ``LONG_3D`` points, where a batch's
     build of seconds is paid back (≈ 0.8 ms saved a point, ``results/sweep-3d.md``)."""
-    from rodopt.batch import BATCH, BATCH_3D_LONG, LONG_3D, default_batch
+    from rodopt.batch import BATCH, BATCH_3D_JIT, BATCH_3D_LONG, LONG_3D, default_batch
     assert default_batch("planar", 10) == default_batch("planar", 10**6) == BATCH == 16
     assert default_batch("framed", 200) == default_batch("spatial", LONG_3D - 1) == 1
     assert default_batch("framed", LONG_3D) == BATCH_3D_LONG == 4
+    assert default_batch("framed", 200, jit=True) == BATCH_3D_JIT == 8  # a compiled batch builds in ms
+    assert default_batch("planar", 200, jit=True) == BATCH
     # the break-even the threshold is set above: build of a batch of 4 / time saved a point
     assert LONG_3D > 1.8 / 0.8e-3

@@ -198,3 +198,21 @@ def test_only_small_non_planar_nlps_are_compiled_from_their_sx_graph(monkeypatch
     sym = RodNLP(st, ipopt)
     before, post = sym.solver, sym.post
     assert not compiled.expand_for_compiling(sym, st) and sym.solver is before and sym.post is post
+
+
+def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
+    """With ``jit=True`` a 3D sweep batches ``BATCH_3D_JIT`` points per call by default (a
+    compiled batch builds in milliseconds), and gives the points of the uncompiled sweep
+    (one per call: the same NLP, IPOPT tol 1e-10)."""
+    from rodopt.batch import BATCH_3D_JIT
+
+    def twisted(turns):
+        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
+    grid = {"turns": np.linspace(0.2, 0.3, 12)}
+    jit = R.sweep(twisted, grid, 8, workers=1, stability=False, jit=True)
+    sym = R.sweep(twisted, grid, 8, workers=1, stability=False)
+    assert jit["success"].all() and sym["success"].all()
+    assert (jit["batch"] == BATCH_3D_JIT).sum() >= 8 and set(sym["batch"]) == {1}
+    for c in ("tip_x", "tip_y", "tip_z", "energy", "start_mx"):
+        np.testing.assert_allclose(jit[c], sym[c], atol=1e-8)

@@ -556,7 +556,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         check_picklable("initial", initial, runner.kind)
         point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
         if batch is None:
-            batch = default_batch(model, len(g.points) / runner.workers)
+            batch = default_batch(model, len(g.points) / runner.workers, bool(solve_options.get("jit")))
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},

@@ -240,7 +240,7 @@ class CompiledStack:
 POINT_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 #: the most SX instructions (of ``POINT_FUNCTIONS``) a compiled NLP is generated from; a
 #: larger or planar one is generated from its MX graph.  The 45° bend's Richardson stack
-#: (N = 11/22/44, 462 variables; ≈ 230 000 instructions, ≈ 30 s at -O1 on 2 cores) then
+#: (N = 11/22/44, 462 variables; ≈ 230 000 instructions, 30–40 s at -O1 on 2 cores) then
 #: evaluates its Lagrangian Hessian in 86 µs, against 600 µs in CasADi's SX virtual
 #: machine.  The planar model's derivatives are cheap either way (N = 800: the same warm
 #: solve, for 12.6 s of compilation from SX against 0.4 s from MX)
@@ -312,7 +312,7 @@ def _load(key: str, structures: list, ipopt: dict, graph: str):
 def expand_for_compiling(sym, st: Structure) -> bool:
     """Generate the C of ``sym`` (a symbolic ``RodNLP`` or ``StackedNLP`` of structure
     ``st``) from its expanded (SX) graph where that pays (``SX_COMPILE_LIMIT``): a framed
-    or spatial NLP whose expanded functions are small enough to compile in about half a
+    or spatial NLP whose expanded functions are small enough to compile in well under a
     minute.  True if ``sym`` was expanded."""
     if st.model == "planar":
         return False
