@@ -40,6 +40,7 @@ import json
 import math
 import os
 import pstats
+import shutil
 import statistics
 import sys
 import tempfile
@@ -199,7 +200,15 @@ def main() -> None:
     args = ap.parse_args()
     points = 50 if args.quick else POINTS
     # compiled NLPs (jit) into a new cache: the build column then includes each compilation
-    os.environ["RODOPT_CACHE"] = tempfile.mkdtemp(prefix="rodopt-sweep-3d-")
+    os.environ["RODOPT_CACHE"] = cache = tempfile.mkdtemp(prefix="rodopt-sweep-3d-")
+    try:
+        run(args, points)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+
+
+def run(args, points: int) -> None:
+    """The benchmark, for ``main``'s arguments (compiled NLPs into ``$RODOPT_CACHE``)."""
     rep = 2 if args.quick else args.repeat
     loads = np.linspace(P_MIN, P_MAX, points)
     info = machine()
@@ -344,7 +353,7 @@ def main() -> None:
     L_ += ["", f"{rep} repeats, interleaved: solve_bvp, a rodopt setting, solve_bvp, the next setting, …, "
            "each rodopt rate divided by the geometric mean of the solve_bvp rates measured just before and "
            f"after it; medians (min–max).  Timed: the {len(timed_settings)} settings that met the target "
-           "fastest in the untimed pass below.  The fastest rodopt setting that "
+           "fastest in the untimed pass below.  The fastest rodopt setting (by median points/s) that "
            f"meets the error target, {best}, runs at {med(ratios[best]):.2f}× the solve_bvp loop's rate: the "
            f"3× target is {'met' if verdict else 'NOT met'}."
            + (f"  Without a C compiler (no `jit`) the fastest, {plain['label']}, runs at "

@@ -147,9 +147,12 @@ def test_a_compiled_batch_maps_the_point_library_and_gives_the_symbolic_batch(ca
     lambda: R.Scene(R.Rod(1.0, 1.0, 1.0, natural_curvature=(1.5, 0.0)), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 0, 1)),
                     end=R.Pin((0.8, 0.2, 0.0)))], ids=["framed, curved, anisotropic", "planar, pinned"])
 def test_a_compiled_stack_checks_its_levels_with_its_compiled_levels_function(cache, make):
-    """A compiled Richardson stack carries the fused levels function (``rodopt.nlp.fused``)
-    in its library: its numbers at a point are the symbolic function's to round-off, and
-    a jit solve checks its levels with it (the same Result as the symbolic solve)."""
+    """A compiled framed Richardson stack carries the fused levels function
+    (``rodopt.nlp.fused``) in its library: its numbers at a point are the symbolic
+    function's to round-off, and a jit solve checks its levels with it (the same Result
+    as the symbolic solve).  A planar stack's library does not (its NLP is compiled from
+    MX, in a fraction of the time the SX levels function would take): the numpy path,
+    the same Result."""
     from rodopt.batch import SOLVE_OPTIONS
     from rodopt.nlp import numeric
     from rodopt.nlp.cache import get_stacked
@@ -162,6 +165,11 @@ def test_a_compiled_stack_checks_its_levels_with_its_compiled_levels_function(ca
     ipopt = ipopt_options(*(SOLVE_OPTIONS[k] for k in ("tol", "max_iter", "verbose", "ipopt")))
     stack, reused = get_stacked(sts, ipopt, jit=True)
     assert reused
+    if sts[0].model == "planar":
+        assert stack.compiled_levels is None and levels_function(stack) is None
+        assert jit.success and sym.success
+        np.testing.assert_allclose(jit.positions, sym.positions, rtol=0, atol=1e-11)
+        return
     assert stack.compiled_levels is not None and levels_function(stack) is stack.compiled_levels
     x = np.concatenate([s.x for s in jit.levels])
     lam = np.concatenate([s.lam_g for s in jit.levels])
@@ -216,3 +224,25 @@ def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
     assert (jit["batch"] == BATCH_3D_JIT).sum() >= 8 and set(sym["batch"]) == {1}
     for c in ("tip_x", "tip_y", "tip_z", "energy", "start_mx"):
         np.testing.assert_allclose(jit[c], sym[c], atol=1e-8)
+
+
+def test_a_failed_compile_leaves_nothing_and_a_library_serves_every_hessian_option(cache, monkeypatch):
+    """A compiler that fails gives a ValueError naming it and leaves no cache entry; a
+    library compiled for a limited-memory solve still holds the exact Hessian (its key
+    does not hold IPOPT's options), so an exact solve of the same structure loads it."""
+    monkeypatch.setenv("CC", "false")  # found, but every compile fails
+    with pytest.raises(ValueError, match="compiling the NLP with 'false' failed"):
+        R.solve(SCENE, 10, jit=True)
+    assert list(cache.iterdir()) == []
+    monkeypatch.delenv("CC")
+    framed = R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                     end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2))
+    lbfgs = R.solve(framed, 6, jit=True, ipopt={"hessian_approximation": "limited-memory"})
+    exact = R.solve(framed, 6, jit=True)
+    sym = R.solve(framed, 6)
+    assert lbfgs.stats.extra["compiled"]["origin"] == "compiled" and exact.stats.extra["compiled"]["origin"] == "loaded"
+    # the quasi-Newton solve runs (it ends 'inaccurate' here: L-BFGS does not reach IPOPT's
+    # tol 1e-10 in rodopt's scaling, which rodopt reports rather than calls a success)
+    assert lbfgs.status != "error" and lbfgs.stats.iterations > 0
+    assert exact.success and exact.stats.iterations == sym.stats.iterations
+    np.testing.assert_allclose(exact.positions, sym.positions, atol=1e-11)

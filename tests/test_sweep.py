@@ -443,9 +443,11 @@ def test_import_rodopt_loads_no_sweep_dependency():
 def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_line():
     """``chunks._quadratic`` extrapolates through three points of a line (unevenly
     spaced, as a resumed or refined line may be): exact for variables quadratic in the
-    parameter, where the secant is off by the curvature term; the multipliers are
-    extrapolated the same way (IPOPT reads them with ``warm_start_init_point``: the last
-    point's, 1 to 8 points behind, cost the 45° bend's batch twice its iterations)."""
+    parameter, where the secant is off by the curvature term; the multipliers of the
+    equality rows are extrapolated the same way (IPOPT reads them with
+    ``warm_start_init_point``: the last point's, 1 to 8 points behind, cost the 45° bend's
+    batch twice its iterations), an inequality row's is the last point's (its sign is
+    its meaning), and without the NLP's bounds nothing is extrapolated."""
     from types import SimpleNamespace
 
     from rodopt.analysis.chunks import _quadratic, _secant
@@ -455,8 +457,10 @@ def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_li
 
     def point(a):
         x = np.array([1.0 + 2.0 * a + 3.0 * a * a, -a * a])
-        lam = np.array([0.5 - a * a, 4.0 * a])
-        return {"alpha": a, "angle": -90}, SimpleNamespace(levels=(), solution=Solution(st, x, np.array([a]), lam))
+        lam = np.array([0.5 - a * a, 4.0 * a, -1.0 - a])  # rows: two equalities, an inequality
+        sol = Solution(st, x, np.array([a]), lam, rows)
+        return {"alpha": a, "angle": -90}, SimpleNamespace(levels=(), solution=sol)
+    rows = SimpleNamespace(lbg=np.array([0.0, 1.0, 0.0]), ubg=np.array([0.0, 1.0, np.inf]))
     names, scales = ("alpha", "angle"), {"alpha": 1.0}
     pts = [point(a) for a in (0.1, 0.25, 0.3)]
     exact = point(0.7)[1].solution.x
@@ -466,12 +470,20 @@ def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_li
     for a, guess in zip(ahead, q):
         np.testing.assert_allclose(guess.x, point(a)[1].solution.x, rtol=0, atol=1e-12)
         np.testing.assert_allclose(guess.p, [a], atol=1e-14)
-        np.testing.assert_allclose(guess.lam_g, point(a)[1].solution.lam_g, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(guess.lam_g[:2], point(a)[1].solution.lam_g[:2], rtol=0, atol=1e-12)
+        assert guess.lam_g[2] == pts[-1][1].solution.lam_g[2]  # the inequality row: the last point's
     lin = _secant(pts[1], pts[2], {"alpha": 0.7, "angle": -90}, names, scales)
     assert np.max(np.abs(lin.x - exact)) > 0.1  # the curvature the secant leaves out
-    # the secant's multipliers on its line: 4α exactly, and the quadratic one off as x is
+    # the secant's multipliers on its line: 4α exactly, the quadratic one off as x is, the
+    # inequality row's left as it was
     np.testing.assert_allclose(lin.lam_g[1], 4.0 * 0.7, rtol=0, atol=1e-12)
     assert abs(lin.lam_g[0] - point(0.7)[1].solution.lam_g[0]) > 0.1
+    assert lin.lam_g[2] == pts[-1][1].solution.lam_g[2]
+    rows = None  # points without their NLP: the last point's multipliers
+    bare = [point(a) for a in (0.1, 0.25, 0.3)]
+    assert all(q.lam_g is bare[-1][1].solution.lam_g
+               for q in _quadratic(*bare, [{"alpha": a, "angle": -90} for a in ahead], names, scales))
+    assert _secant(bare[1], bare[2], {"alpha": 0.7, "angle": -90}, names, scales).lam_g is bare[-1][1].solution.lam_g
     off = [{"alpha": 0.7, "angle": -90}, {"alpha": 0.7, "angle": -120}]
     assert _quadratic(*pts, off, names, scales) is None  # a point not on the line
 

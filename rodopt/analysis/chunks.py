@@ -123,13 +123,24 @@ def _secant(prev, last, params: dict, names: tuple, scales: dict):
     return out if r1.levels else out[0]
 
 
+def _equality_rows(sol) -> Optional[np.ndarray]:
+    """Which constraint rows of the converged NLP point ``sol`` are equalities (lbg = ubg),
+    None where its NLP is not known."""
+    nlp = getattr(sol, "nlp", None)
+    if nlp is None or sol.lam_g is None or len(getattr(nlp, "lbg", ())) != len(sol.lam_g):
+        return None
+    return np.asarray(nlp.lbg) == np.asarray(nlp.ubg)
+
+
 def _lam_ahead(u, v, w: float):
     """The constraint multipliers predicted by the secant (weight ``w`` ahead of ``v``),
-    read by IPOPT only with ``warm_start_init_point``: extrapolated for equality rows
-    only (a contact row's multiplier keeps its sign and is left as it was)."""
-    if v.structure.contact or v.structure.self_contact or u.lam_g is None or v.lam_g is None:
+    read by IPOPT only with ``warm_start_init_point``: extrapolated on the equality rows;
+    an inequality row's multiplier (contact, a length penalty's bounds) keeps its sign
+    and is left as it was."""
+    eq = _equality_rows(v)
+    if eq is None or u.lam_g is None or len(u.lam_g) != len(v.lam_g):
         return v.lam_g
-    return v.lam_g + (v.lam_g - u.lam_g) * w
+    return np.where(eq, v.lam_g + (v.lam_g - u.lam_g) * w, v.lam_g)
 
 
 def _quadratic(older, prev, last, group: list, names: tuple, scales: dict) -> Optional[list]:
@@ -153,9 +164,11 @@ def _quadratic(older, prev, last, group: list, names: tuple, scales: dict) -> Op
         return [_secant(prev, last, params, names, scales) for params in group]
     s = np.array(s)
     W = np.column_stack([(s - sa) * (s + 1.0) / (-sa), (s - sa) * s / (1.0 + sa), (s + 1.0) * s / ((sa + 1.0) * sa)])
-    def ahead(a, b, c):  # the multipliers too (read by IPOPT with warm_start_init_point)
-        lams = (c.lam_g, b.lam_g, a.lam_g)
-        return [c.lam_g] * len(s) if any(v is None for v in lams) else W @ np.vstack(lams)
+    def ahead(a, b, c):  # the multipliers too (read by IPOPT with warm_start_init_point), as _lam_ahead
+        lams, eq = (c.lam_g, b.lam_g, a.lam_g), _equality_rows(c)
+        if eq is None or any(v is None or len(v) != len(c.lam_g) for v in lams):
+            return [c.lam_g] * len(s)
+        return np.where(eq, W @ np.vstack(lams), c.lam_g)
 
     levels = [(c.structure, W @ np.vstack([c.x, b.x, a.x]), W @ np.vstack([c.p, b.p, a.p]), ahead(a, b, c))
               for a, b, c in zip(A, B, C)]

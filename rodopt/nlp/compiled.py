@@ -131,9 +131,17 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fus
             os.chdir(cwd)
         sources = ["nlp.c", "post.c"] + (["levels.c"] if fused is not None else [])
         # each source compiled on its own (in parallel: the solver's is the long one), then linked
-        jobs = [subprocess.Popen([*cc, "-O1", "-fPIC", "-c", c, "-o", c[:-2] + ".o"], cwd=tmp,
-                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for c in sources]
-        failed = [(job, job.communicate()[0]) for job in jobs]
+        jobs = []
+        try:
+            for c in sources:
+                jobs.append(subprocess.Popen([*cc, "-O1", "-fPIC", "-c", c, "-o", c[:-2] + ".o"], cwd=tmp,
+                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+            failed = [(job, job.communicate()[0]) for job in jobs]
+        except OSError as exc:  # the compiler could not be started: stop the others first
+            for job in jobs:
+                job.kill()
+                job.wait()
+            raise ValueError(f"jit=True: running the C compiler {' '.join(cc)!r} failed: {exc}") from None
         failed = [text for job, text in failed if job.returncode != 0]
         lib = Path(tmp) / f"{key}.so"
         if not failed:
@@ -319,11 +327,24 @@ def expand_for_compiling(sym, st: Structure) -> bool:
     solver, post = sym.solver, sym.post
     if not sym.expand():
         return False
-    size = sum(sym.solver.get_function(name).n_instructions() for name in POINT_FUNCTIONS)
+    size = sum(sym.solver.get_function(name).n_instructions() for name in POINT_FUNCTIONS
+               if sym.solver.has_function(name))
     if size > SX_COMPILE_LIMIT:  # the MX graph's C instead: seconds to compile, not minutes
         sym.solver, sym.post = solver, post
         return False
     return True
+
+
+def compiled_levels(sym, expanded: bool) -> Optional[Fused]:
+    """The levels function (``rodopt.nlp.fused``) to compile into the library of the
+    symbolic stack ``sym``: only with an ``expanded`` NLP (its C is the SX graph's anyway)
+    and within ``SX_COMPILE_LIMIT``; a planar stack's, from SX, would take longer to
+    compile than its whole NLP from MX (N = 200: 73 000 instructions, 12.8 s against
+    0.8 s), and keeps the numpy path."""
+    if not expanded:
+        return None
+    fused = levels_function(sym, 1, built=True)
+    return fused if fused is not None and fused.fn.n_instructions() <= SX_COMPILE_LIMIT else None
 
 
 def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
@@ -333,16 +354,18 @@ def compiled_nlp(structures: list, ipopt: dict, graph: str = "mx"):
     key = _key(structures, graph)
 
     def build() -> None:
+        # the library always has the exact Hessian (its key does not hold IPOPT's options,
+        # and a batch maps nlp_hess_l): a limited-memory solve loads it and ignores it
+        exact = {k: v for k, v in ipopt.items() if k != "hessian_approximation"}
         if len(structures) == 1:
-            sym = RodNLP(structures[0], ipopt, graph=graph)
+            sym = RodNLP(structures[0], exact, graph=graph)
             levels = [sym]
         else:
-            sym = StackedNLP(structures, ipopt)
+            sym = StackedNLP(structures, exact)
             levels = sym.levels
-        expand_for_compiling(sym, structures[0])
+        expanded = expand_for_compiling(sym, structures[0])
         # a stack's levels function too (rodopt.nlp.fused: its checks and Romberg table)
-        _compile(key, sym.solver, sym.post, levels,
-                 levels_function(sym, 1, built=True) if len(structures) > 1 else None)
+        _compile(key, sym.solver, sym.post, levels, compiled_levels(sym, expanded) if len(structures) > 1 else None)
 
     entry = [_private_dir() / f"{key}{ext}" for ext in (".so", ".json")]
     origin = "loaded"
