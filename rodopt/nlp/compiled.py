@@ -136,13 +136,13 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fus
             for c in sources:
                 jobs.append(subprocess.Popen([*cc, "-O1", "-fPIC", "-c", c, "-o", c[:-2] + ".o"], cwd=tmp,
                                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
-            failed = [(job, job.communicate()[0]) for job in jobs]
+            outputs = [(job, job.communicate()[0]) for job in jobs]
         except OSError as exc:  # the compiler could not be started: stop the others first
             for job in jobs:
                 job.kill()
                 job.wait()
             raise ValueError(f"jit=True: running the C compiler {' '.join(cc)!r} failed: {exc}") from None
-        failed = [text for job, text in failed if job.returncode != 0]
+        failed = [text for job, text in outputs if job.returncode != 0]
         lib = Path(tmp) / f"{key}.so"
         if not failed:
             run = subprocess.run([*cc, "-shared", *[c[:-2] + ".o" for c in sources], "-o", lib.name, "-lm"],
@@ -251,7 +251,7 @@ POINT_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 #: (N = 11/22/44, 462 variables; ≈ 230 000 instructions, 30–40 s at -O1 on 2 cores) then
 #: evaluates its Lagrangian Hessian in 86 µs, against 600 µs in CasADi's SX virtual
 #: machine.  The planar model's derivatives are cheap either way (N = 800: the same warm
-#: solve, for 12.6 s of compilation from SX against 0.4 s from MX)
+#: solve, for 12.6 s of compilation from SX against 0.3 s from MX)
 SX_COMPILE_LIMIT = 300_000
 
 
