@@ -18,6 +18,7 @@ from test_plotting import assert_image_not_blank
 
 import rodopt
 from rodopt.analysis import chunks as C
+from rodopt.analysis import grid as G
 from rodopt.analysis import sweep as S
 from rodopt.cli import main
 from rodopt.references import cantilever_tip_load
@@ -95,13 +96,13 @@ def test_table_against_the_elastica_at_second_order():
 
 
 def test_cartesian_grid_lines_and_snake_order():
-    g = S.make_grid({"alpha": [1, 2, 3], "angle": [-90, -120]})
+    g = G.make_grid({"alpha": [1, 2, 3], "angle": [-90, -120]})
     assert g.lines == ((0, 1, 2), (3, 4, 5)) and g.points[4] == {"alpha": 2, "angle": -120}
-    assert S.plan_chunks(g, range(6), 6) == [[0, 1, 2, 5, 4, 3]]  # the next line walked back
-    assert S.plan_chunks(g, range(6), 2) == [[0, 1], [2], [3, 4], [5]]
-    assert S.plan_chunks(g, [0, 2, 3, 4, 5], 10) == [[0, 2, 5, 4, 3]]  # a gap (point 1 done) cuts the line
-    assert S.plan_chunks(g, [0, 2, 3, 4, 5], 3) == [[0, 2], [3, 4, 5]]
-    g = S.make_grid({"alpha": [1, 2], "angle": [-90, -120]}, along="angle")
+    assert G.plan_chunks(g, range(6), 6) == [[0, 1, 2, 5, 4, 3]]  # the next line walked back
+    assert G.plan_chunks(g, range(6), 2) == [[0, 1], [2], [3, 4], [5]]
+    assert G.plan_chunks(g, [0, 2, 3, 4, 5], 10) == [[0, 2, 5, 4, 3]]  # a gap (point 1 done) cuts the line
+    assert G.plan_chunks(g, [0, 2, 3, 4, 5], 3) == [[0, 2], [3, 4, 5]]
+    g = G.make_grid({"alpha": [1, 2], "angle": [-90, -120]}, along="angle")
     assert g.points[1] == {"alpha": 1, "angle": -120}
     df = rodopt.sweep(cantilever, [{"alpha": 2.0, "angle": -90.0}, {"alpha": 2.5, "angle": -100.0}], 20, workers=1)
     assert list(df["alpha"]) == [2.0, 2.5] and df["success"].all()
@@ -493,9 +494,9 @@ def test_default_chunks_are_equal_and_a_whole_number_per_worker():
     number of chunks that is a multiple of W (7 chunks on 2 workers left one waiting for
     the other's fourth); a chunk's cold first points count in ``o``."""
     for n, W, t, o in ((1000, 2, 4e-4, 1.5e-3), (1000, 2, 4e-4, 6.5e-3), (37, 3, 1e-3, 1e-2), (900, 4, 1e-3, 5e-3)):
-        c = S.default_chunk_size(n, W, t, o, 16)
+        c = G.default_chunk_size(n, W, t, o, 16)
         chunks = -(-n // c)
         assert chunks % W == 0, (n, W, c)  # where a chunk more or less matters: a few per worker
         assert n <= chunks * c < n + chunks  # equal chunks, the last at most one point short each
-    assert S.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > S.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
-    assert S.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= S.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)
+    assert G.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > G.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
+    assert G.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= G.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)

@@ -20,365 +20,37 @@ sweep ends.  Running the same sweep again with the same ``out`` resumes: finishe
 are skipped, the points of chunks that never finished (a worker killed, an interrupt)
 are solved.  A point that did not converge is a finished point: a row with its status.
 
-**Layers.**  Checkpoints and the table are written by ``rodopt.atomic``, the bottom
-layer every writer shares.  pandas, pyarrow and dask are imported when a sweep runs,
+**Modules.**  The grid, its lines and chunks are ``rodopt.analysis.grid``; the table, its
+checkpoints and files ``rodopt.analysis.table`` (written by ``rodopt.atomic``, the
+bottom layer every writer shares); a chunk's points are solved by
+``rodopt.analysis.chunks``.  pandas, pyarrow and dask are imported when a sweep runs,
 never by ``import rodopt``.
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import math
-import os
 import sys
 import time
 from collections import Counter, deque
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
 
-from rodopt.atomic import atomic_write_bytes
 from rodopt.batch import default_batch
 from rodopt.solve import solve
 from rodopt.validate import integer
 
-from .chunks import COMPONENTS, ChunkTask, blas_limit, error_rows, is_problem, make_target, run_chunk, solve_target
+from .chunks import ChunkTask, blas_limit, error_rows, is_problem, make_target, run_chunk, solve_target
+from .grid import Grid, default_chunk_size, make_grid, plan_chunks
+from .table import Checkpoints, check_out, describe, require, to_frame, write_table
 
-#: table formats, by the suffix of ``out``
-FORMATS = ("parquet", "csv")
 #: ``predictor`` choices: extrapolate the last two points, or restart from the last one
 PREDICTORS = ("secant", "previous")
-#: default chunk sizes stay within these bounds (see ``default_chunk_size``) ...
-CHUNK_BOUNDS = (4, 250)
-#: ... and below this many seconds of work; with batching, at least this many batches
-CHUNK_SECONDS = 30.0
-CHUNK_BATCHES = 4
 #: the driver refuses the sweep as bad input if the scenes or solves of this many first
 #: points are all refused (ValueError); otherwise refused points are rows (status error)
 PROBE_POINTS = 25
-#: the columns before the parameters and after them (reaction columns go between)
-HEAD = ("point", "line", "chunk")
-BODY = ("status", "success", "energy", "tip_x", "tip_y", "tip_z")
-TAIL = ("stability", "smallest_eigenvalue", "iterations", "attempts", "start", "warm_from", "batch",
-        "ipopt_seconds", "build_seconds", "seconds", "N", "model", "worker", "message")
-MANIFEST = "manifest.json"
 #: solve options that do not change a result, left out of the manifest (resuming with
 #: another value is allowed)
 UNKEYED = ("verbose", "jit")
-EXTRA_HINT = "pip install 'rodopt[sweep]'"
-
-
-def require(module: str, what: str):
-    """Import an optional dependency of sweeps or say how to install it."""
-    import importlib
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise ImportError(f"{what} needs {module}: {EXTRA_HINT}") from None
-
-
-# --------------------------------------------------------------------------- the grid
-
-@dataclass(frozen=True)
-class Grid:
-    """The points of a sweep in order.
-
-    Attributes
-    ----------
-    names : tuple of str
-        Parameter names (the table's parameter columns).
-    points : tuple of dict
-        ``name -> value`` of each point; a point's index is its position here.
-    lines : tuple of tuple of int
-        Point indices of each grid line, in the order a line is walked.
-    along : str or None
-        The parameter that varies along a line (None for a list of points).
-    scales : dict
-        ``name -> range`` of each numeric parameter (distances between points).
-    """
-
-    names: tuple
-    points: tuple
-    lines: tuple
-    along: Optional[str]
-    scales: dict
-
-
-def _value(name: str, v):
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, bool) or isinstance(v, str):
-        return v
-    if isinstance(v, (int, float)):
-        if not math.isfinite(v):
-            raise ValueError(f"grid: {name}: values must be finite, got {v!r}")
-        return v
-    raise ValueError(f"grid: {name}: expected numbers (or strings), got {type(v).__name__} {v!r}")
-
-
-def _values(name: str, vs) -> list:
-    if isinstance(vs, (str, bytes)) or np.ndim(vs) == 0:
-        return [_value(name, vs)]
-    out = [_value(name, v) for v in np.asarray(vs, dtype=object).ravel()]
-    if not out:
-        raise ValueError(f"grid: {name}: no values")
-    return out
-
-
-def make_grid(grid, along: Optional[str] = None) -> Grid:
-    """The ``Grid`` of a dict ``name -> values`` (Cartesian product, lines along
-    ``along``, default the first name) or of a list of parameter dicts (one line, in
-    the list's order).  ``ValueError`` naming the field for a malformed grid."""
-    if isinstance(grid, dict):
-        if not grid:
-            raise ValueError("grid: no parameters")
-        names = tuple(grid)
-        for k in names:
-            if not isinstance(k, str) or not k:
-                raise ValueError(f"grid: parameter names must be non-empty strings, got {k!r}")
-        axes = {k: _values(k, grid[k]) for k in names}
-        along = names[0] if along is None else along
-        if along not in axes:
-            raise ValueError(f"along: {along!r} is not a parameter of the grid ({', '.join(names)})")
-        others = [k for k in names if k != along]
-        points, lines = [], []
-        for combo in _product([axes[k] for k in others]):
-            line = []
-            for v in axes[along]:
-                line.append(len(points))
-                points.append({**dict(zip(others, combo)), along: v})
-            lines.append(tuple(line))
-        points = [{k: p[k] for k in names} for p in points]
-    elif isinstance(grid, (list, tuple)):
-        if along is not None:
-            raise ValueError("along: only for a dict grid (a list of points is walked in its order)")
-        if not grid:
-            raise ValueError("grid: no points")
-        if not all(isinstance(p, dict) for p in grid):
-            raise ValueError("grid: a list grid must hold dicts of parameter values")
-        names = tuple(grid[0])
-        if not names:
-            raise ValueError("grid[0]: no parameters")
-        points = []
-        for i, p in enumerate(grid):
-            if tuple(p) != names and set(p) != set(names):
-                raise ValueError(f"grid[{i}]: parameters {sorted(p)} differ from grid[0]'s {sorted(names)}")
-            points.append({k: _value(f"grid[{i}].{k}", p[k]) for k in names})
-        lines = [tuple(range(len(points)))]
-    else:
-        raise ValueError(f"grid: expected a dict name -> values or a list of dicts, got {type(grid).__name__}")
-    for k in names:
-        if k in HEAD + BODY + TAIL or any(k.endswith("_" + c) for c in COMPONENTS):
-            raise ValueError(f"grid: parameter name {k!r} clashes with a column of the table")
-    scales = {}
-    for k in names:
-        vals = [p[k] for p in points]
-        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-            span = max(vals) - min(vals)
-            scales[k] = float(span) if span > 0 else 1.0
-    return Grid(names, tuple(points), tuple(lines), along, scales)
-
-
-def _product(axes):
-    if not axes:
-        yield ()
-        return
-    for v in axes[0]:
-        for rest in _product(axes[1:]):
-            yield (v, *rest)
-
-
-def plan_chunks(grid: Grid, remaining, chunk_size: int) -> list:
-    """The chunks (lists of point indices, in solving order) over the ``remaining``
-    points: the lines cut where points are already done; whole lines grouped into
-    snakes when ``chunk_size`` holds the longest, else each line split evenly."""
-    remaining = set(remaining)
-    segments = []  # (line, run of remaining points)
-    for k, line in enumerate(grid.lines):
-        run = []
-        for i in line:
-            if i in remaining:
-                run.append(i)
-            elif run:
-                segments.append((k, run))
-                run = []
-        if run:
-            segments.append((k, run))
-    if not segments:
-        return []
-    chunks = []
-    if chunk_size >= max(len(s) for _, s in segments):
-        cur, flip, last = [], True, None
-        for k, seg in segments:
-            if cur and len(cur) + len(seg) > chunk_size:
-                chunks.append(cur)
-                cur, last = [], None
-            if k != last:  # a new line: walk it the other way
-                flip, last = (False if not cur else not flip), k
-            cur.extend(reversed(seg) if flip else seg)
-        chunks.append(cur)
-    else:
-        for _, seg in segments:
-            m = -(-len(seg) // chunk_size)
-            cuts = np.linspace(0, len(seg), m + 1).round().astype(int)
-            chunks.extend(seg[a:b] for a, b in zip(cuts[:-1], cuts[1:]) if b > a)
-    return chunks
-
-
-def default_chunk_size(points: int, workers: int, point_seconds: float, task_seconds: float,
-                       batch: int = 1) -> int:
-    """Points per chunk.  With ``n`` points, ``W`` workers, ``t`` seconds a point and
-    ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + c t / 2``
-    (the last: the tail, half a chunk on average), least at ``c = √(2 n o / (W t))``; at
-    most ``n / W`` (every worker gets work), ``CHUNK_SECONDS`` of work (an interrupt or a
-    lost worker costs at most that) and ``CHUNK_BOUNDS``, then made equal in a number of
-    chunks that is a multiple of ``W``.  With ``batch`` > 1 a chunk is
-    also at least ``CHUNK_BATCHES`` batches (up to ``n / W``): its first two points are
-    solved alone, the first from the default start, at several times a batched point's
-    cost (the sweep counts that cost in ``o``).  In this process (``o = 0``) chunks only
-    bound what an interrupt loses."""
-    lo, hi = CHUNK_BOUNDS
-    t = max(point_seconds, 1e-4)
-    share = -(-points // max(1, workers))
-    c = math.sqrt(2.0 * points * task_seconds / (workers * t)) if task_seconds > 0 else hi
-    c = min(c, share, CHUNK_SECONDS / t, hi)
-    if batch > 1:
-        c = max(c, min(CHUNK_BATCHES * batch, share))
-    # a whole number of chunks per worker, of equal size: with 7 chunks for 2 workers one
-    # worker solved 4 of them while the other waited (measured: 1.67× one core against
-    # 1.96× with 4 chunks)
-    m = max(1, -(-points // max(1, int(round(c)))))
-    m = -(-m // max(1, workers)) * max(1, workers)
-    c = -(-points // m)
-    return int(max(lo, c))
-
-
-# ------------------------------------------------------------------------- checkpoints
-
-def describe(fn) -> str:
-    """A stable description of a scene factory (for the manifest)."""
-    import functools
-    if isinstance(fn, functools.partial):
-        args = ", ".join([describe(fn.func)] + [repr(a) for a in fn.args]
-                         + [f"{k}={v!r}" for k, v in sorted(fn.keywords.items())])
-        return f"partial({args})"
-    mod, name = getattr(fn, "__module__", None), getattr(fn, "__qualname__", None)
-    return f"{mod}.{name}" if mod and name else type(fn).__qualname__
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in sorted(v.items())}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (bool, int, float, str)) or v is None:
-        return v
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return {"array": list(v.shape), "sha256": hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest()}
-    if callable(v):
-        return describe(v)
-    return repr(v)
-
-
-class Checkpoints:
-    """The rows of finished chunks, one JSON file each, in ``OUT.parts/`` beside a
-    manifest of the sweep; a different sweep with the same ``out`` is refused."""
-
-    def __init__(self, out: Path, manifest: dict, fresh: bool) -> None:
-        self.out, self.dir = out, out.with_name(out.name + ".parts")
-        self.manifest = _jsonable(manifest)
-        self.digest = hashlib.sha256(json.dumps(self.manifest, sort_keys=True).encode()).hexdigest()[:16]
-        mf = self.dir / MANIFEST
-        if self.dir.is_dir() and mf.is_file():
-            if fresh:
-                for f in self.dir.glob("chunk-*.json"):
-                    f.unlink()
-            else:
-                try:
-                    old = json.loads(mf.read_text())
-                except (OSError, ValueError) as exc:
-                    raise ValueError(f"out: cannot read {mf}: {exc}") from None
-                if old.get("digest") != self.digest:
-                    diff = sorted(k for k in set(old.get("sweep", {})) | set(self.manifest)
-                                  if old.get("sweep", {}).get(k) != self.manifest.get(k))
-                    raise ValueError(f"out: {out} holds the checkpoints of another sweep ({', '.join(diff)} "
-                                     f"differ) in {self.dir}; use another out, or start afresh "
-                                     "(resume=False, --fresh)")
-        elif out.exists() and not fresh:
-            raise ValueError(f"out: {out} exists and is not a sweep's output (no {self.dir.name}/); "
-                             "remove it, or replace it (resume=False, --fresh)")
-        self.dir.mkdir(exist_ok=True)
-        atomic_write_bytes(mf, json.dumps({"digest": self.digest, "sweep": self.manifest}, indent=1).encode())
-
-    def load(self) -> dict:
-        """``point -> row`` of every finished point (the first copy of a point)."""
-        done = {}
-        for f in sorted(self.dir.glob("chunk-*.json")):
-            try:
-                data = json.loads(f.read_text())
-            except (OSError, ValueError):
-                continue  # cannot happen through atomic writes; its points are solved again
-            if data.get("digest") != self.digest:
-                continue
-            for row in data["rows"]:
-                done.setdefault(int(row["point"]), row)
-        return done
-
-    def write(self, rows: list) -> None:
-        import uuid
-        first = min(int(r["point"]) for r in rows)
-        name = f"chunk-{first:08d}-{uuid.uuid4().hex[:8]}.json"
-        atomic_write_bytes(self.dir / name, json.dumps({"digest": self.digest, "rows": rows}).encode())
-
-
-# ------------------------------------------------------------------------------ table
-
-def to_frame(rows: list, names: tuple):
-    """The table of ``rows``, sorted by point, columns in a fixed order."""
-    pd = require("pandas", "rodopt.sweep")
-    rows = sorted(rows, key=lambda r: int(r["point"]))
-    fixed = set(HEAD) | set(BODY) | set(TAIL) | set(names)
-    supports = sorted({k.rsplit("_", 1)[0] for r in rows for k in r if k not in fixed},
-                      key=lambda s: (s != "start", s != "end", s))
-    reactions = [f"{s}_{c}" for s in supports for c in COMPONENTS]
-    columns = list(HEAD) + list(names) + list(BODY) + reactions + list(TAIL)
-    df = pd.DataFrame.from_records(rows, columns=columns) if rows else pd.DataFrame(columns=columns)
-    if rows:
-        df["success"] = df["success"].astype(bool)
-        for k in ("point", "line", "iterations", "attempts", "warm_from", "N"):
-            df[k] = df[k].astype("int64")
-    return df
-
-
-def write_table(df, out: Path, fmt: str) -> None:
-    """Write the table atomically, as Parquet or CSV."""
-    import io
-    if fmt == "parquet":
-        buf = io.BytesIO()
-        df.to_parquet(buf, index=False)
-        data = buf.getvalue()
-    else:
-        data = df.to_csv(index=False).encode()
-    atomic_write_bytes(out, data)
-
-
-def check_out(out) -> tuple:
-    """``(Path, format)`` of an output path, checked before any work."""
-    p = Path(os.fspath(out))
-    fmt = p.suffix[1:].lower()
-    if fmt not in FORMATS:
-        raise ValueError(f"out {str(p)!r}: expected a file ending in " + " or ".join(f".{f}" for f in FORMATS))
-    if not (p.parent if str(p.parent) else Path(".")).is_dir():
-        raise ValueError(f"out {str(p)!r}: directory {str(p.parent)!r} does not exist")
-    if p.is_dir():
-        raise ValueError(f"out {str(p)!r} is a directory")
-    if fmt == "parquet":
-        require("pyarrow", f"out {str(p)!r} (Parquet)")
-    return p, fmt
 
 
 # ----------------------------------------------------------------------------- driver
