@@ -9,6 +9,7 @@ data object never imports the analysis.
 from __future__ import annotations
 
 import enum
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Callable, Optional
@@ -30,6 +31,45 @@ class Reaction:
 
     force: np.ndarray
     moment: np.ndarray
+
+
+class LazyReactions(Mapping):
+    """A Result's reactions (support name → ``Reaction``), computed on first access: a
+    solve whose caller never reads them does not pay for them (≈ 40 µs of a warm
+    single-level solve's ≈ 0.2 ms of rodopt's own work).  A read-only mapping like the
+    dict it stands for; it pickles as that dict.
+
+    Parameters
+    ----------
+    compute : callable
+        ``() -> dict`` of the reactions; called at most once (its arrays are the
+        solve's own, never changed afterwards).
+    """
+
+    def __init__(self, compute: Callable[[], dict]) -> None:
+        self._compute: Optional[Callable[[], dict]] = compute
+        self._data: Optional[dict] = None
+
+    def _values(self) -> dict:
+        if self._data is None:
+            self._data = self._compute()
+            self._compute = None
+        return self._data
+
+    def __getitem__(self, name: str) -> Reaction:
+        return self._values()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values())
+
+    def __len__(self) -> int:
+        return len(self._values())
+
+    def __repr__(self) -> str:
+        return repr(self._values())
+
+    def __reduce__(self):
+        return dict, (dict(self._values()),)
 
 
 @dataclass
@@ -239,8 +279,10 @@ class Result:
         Total potential energy: elastic energy minus work of the loads, in energy units.
     bending_energy, twist_energy : float
         The two elastic parts.
-    reactions : dict
-        ``"start"`` / ``"end"`` → ``Reaction`` for each Clamp or Pin.
+    reactions : mapping
+        ``"start"`` / ``"end"`` → ``Reaction`` for each Clamp or Pin (``"supportK"`` for
+        interior supports); a single-level solve's is a ``LazyReactions``, computed on
+        first access.
     stats : Stats
     scene : Scene or Ring
     N : int
@@ -266,7 +308,7 @@ class Result:
     energy: float
     bending_energy: float
     twist_energy: float
-    reactions: dict
+    reactions: Mapping
     stats: Stats
     scene: Any
     N: int

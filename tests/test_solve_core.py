@@ -140,3 +140,27 @@ def test_sliding_end_missed_by_the_straight_start(order):
     assert order(Ns, errs) == pytest.approx(2.0, abs=0.15)
     assert abs(res[-1].reactions["end"].force[1]) < 1e-8  # no reaction along the slide
     assert abs(abs(res[-1].tip[1]) - exact.midspan_deflection) < 1e-5
+
+
+def test_a_results_reactions_are_computed_when_first_read(monkeypatch):
+    """A single-level solve's reactions are a ``LazyReactions``: nothing is computed until
+    they are read (a sweep of energies, a continuation's steps do not pay for them), then
+    once, giving the eager values (the clamp of the α = 2 cantilever holds the tip load:
+    force (0, 2, 0), balance to round-off); it pickles as a plain dict."""
+    import pickle
+
+    import rodopt.nlp.assemble as A
+    from rodopt.result import LazyReactions
+    calls = []
+    real = A.reactions_of
+    monkeypatch.setattr(A, "reactions_of", lambda *a: calls.append(1) or real(*a))
+    scene = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2.0, 0)))
+    res = R.solve(scene, 40)
+    assert res.success and isinstance(res.reactions, LazyReactions) and calls == []
+    np.testing.assert_allclose(res.reactions["start"].force, [0.0, 2.0, 0.0], atol=1e-9)
+    assert list(res.reactions) == ["start"] and len(res.reactions) == 1 and res.reactions.get("end") is None
+    assert calls == [1]  # computed once, on the first read
+    back = pickle.loads(pickle.dumps(res.reactions))
+    assert type(back) is dict and back.keys() == {"start"}
+    np.testing.assert_array_equal(back["start"].moment, res.reactions["start"].moment)
+    assert calls == [1]

@@ -15,7 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from rodopt.discrete.geometry import bishop_frames, cross, transport
-from rodopt.result import Contact, Reaction, Result, Solution, Stability, Stats, Verdict
+from rodopt.result import Contact, LazyReactions, Reaction, Result, Solution, Stability, Stats, Verdict
 from rodopt.scene import Clamp, Cylinder, Free, Plane, Ring, Scene
 
 from . import stability as stab
@@ -399,7 +399,10 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
         X, frames, theta = shape.X, shape.frames, shape.theta
         if status.success and not (np.all(np.isfinite(X)) and np.all(np.isfinite(frames))):
             status = make_status("invalid_number", "the nodes or frames are not finite", status.ipopt)
-        reactions = {} if st.start == "ring" else reactions_of(scene, p, post.dLdp, B, L, shape.state.spin)
+        # computed when first read (rodopt.result.LazyReactions): a caller that never
+        # reads them (most sweeps' energies, a continuation's steps) does not pay for them
+        reactions = {} if st.start == "ring" else LazyReactions(
+            lambda: reactions_of(scene, p, post.dLdp, B, L, shape.state.spin))
         E_b, E_t, W = post.bending, post.twist, post.work
         contact = contact_of(scene, st, nlp, X, post.g, lam_g, B, L)
     else:
