@@ -35,7 +35,7 @@ class Reaction:
 
 class LazyReactions(Mapping):
     """A Result's reactions (support name → ``Reaction``), computed on first access: a
-    solve whose caller never reads them does not pay for them (≈ 40 µs of a warm
+    solve whose caller never reads them does not pay for them (≈ 35 µs of a warm
     single-level solve's ≈ 0.2 ms of rodopt's own work).  A read-only mapping like the
     dict it stands for; it pickles as that dict.
 
