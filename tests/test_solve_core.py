@@ -144,7 +144,7 @@ def test_sliding_end_missed_by_the_straight_start(order):
 
 def test_a_results_reactions_are_computed_when_first_read(monkeypatch):
     """A single-level solve's reactions are a ``LazyReactions``: nothing is computed until
-    they are read (a sweep of energies, a continuation's steps do not pay for them), then
+    they are read (a caller that never reads them does not pay for them), then
     once, giving the eager values (the clamp of the α = 2 cantilever holds the tip load:
     force (0, 2, 0), balance to round-off); it pickles as a plain dict."""
     import pickle

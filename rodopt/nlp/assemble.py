@@ -400,7 +400,7 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
         if status.success and not (np.all(np.isfinite(X)) and np.all(np.isfinite(frames))):
             status = make_status("invalid_number", "the nodes or frames are not finite", status.ipopt)
         # computed when first read (rodopt.result.LazyReactions): a caller that never
-        # reads them (most sweeps' energies, a continuation's steps) does not pay for them
+        # reads them does not pay for them (a sweep's table does read them)
         reactions = {} if st.start == "ring" else LazyReactions(
             lambda: reactions_of(scene, p, post.dLdp, B, L, shape.state.spin))
         E_b, E_t, W = post.bending, post.twist, post.work
