@@ -42,8 +42,8 @@ class LazyReactions(Mapping):
     Parameters
     ----------
     compute : callable
-        ``() -> dict`` of the reactions; called at most once (its arrays are the
-        solve's own, never changed afterwards).
+        ``() -> dict`` of the reactions; called once (twice at most, by two threads
+        reading at once), on copies of the solve's arrays.
     """
 
     def __init__(self, compute: Callable[[], dict]) -> None:
@@ -51,10 +51,12 @@ class LazyReactions(Mapping):
         self._data: Optional[dict] = None
 
     def _values(self) -> dict:
-        if self._data is None:
-            self._data = self._compute()
-            self._compute = None
-        return self._data
+        data = self._data
+        if data is None:
+            compute = self._compute
+            data = self._data if compute is None else compute()  # another thread may have done it
+            self._data, self._compute = data, None
+        return data
 
     def __getitem__(self, name: str) -> Reaction:
         return self._values()[name]

@@ -227,11 +227,18 @@ def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
 
 
 def test_a_failed_compile_leaves_nothing_and_a_library_serves_every_hessian_option(cache, monkeypatch):
-    """A compiler that fails gives a ValueError naming it and leaves no cache entry; a
-    library compiled for a limited-memory solve still holds the exact Hessian (its key
+    """A compiler that fails, or cannot start, gives a ValueError naming it and leaves no
+    cache entry; a library compiled for a limited-memory solve still holds the exact Hessian (its key
     does not hold IPOPT's options), so an exact solve of the same structure loads it."""
     monkeypatch.setenv("CC", "false")  # found, but every compile fails
     with pytest.raises(ValueError, match="compiling the NLP with 'false' failed"):
+        R.solve(SCENE, 10, jit=True)
+    assert list(cache.iterdir()) == []
+    junk = cache.parent / "not-a-compiler"  # executable, but not a program: it cannot start
+    junk.write_bytes(b"\x00\x01\x02")
+    junk.chmod(0o755)
+    monkeypatch.setenv("CC", str(junk))
+    with pytest.raises(ValueError, match="running the C compiler .* failed"):
         R.solve(SCENE, 10, jit=True)
     assert list(cache.iterdir()) == []
     monkeypatch.delenv("CC")

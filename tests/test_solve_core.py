@@ -157,10 +157,35 @@ def test_a_results_reactions_are_computed_when_first_read(monkeypatch):
     scene = R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -2.0, 0)))
     res = R.solve(scene, 40)
     assert res.success and isinstance(res.reactions, LazyReactions) and calls == []
+    p = res.solution.p.copy()
+    res.solution.p[:] = 0.0  # a caller's change of the NLP point does not reach them
     np.testing.assert_allclose(res.reactions["start"].force, [0.0, 2.0, 0.0], atol=1e-9)
+    # the clamp's moment balances the load's about the clamp: 2 x_tip, to round-off
+    assert res.reactions["start"].moment[2] == pytest.approx(2.0 * res.tip[0], abs=1e-9)
+    res.solution.p[:] = p
     assert list(res.reactions) == ["start"] and len(res.reactions) == 1 and res.reactions.get("end") is None
     assert calls == [1]  # computed once, on the first read
     back = pickle.loads(pickle.dumps(res.reactions))
     assert type(back) is dict and back.keys() == {"start"}
     np.testing.assert_array_equal(back["start"].moment, res.reactions["start"].moment)
     assert calls == [1]
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_multipliers_are_never_a_success(monkeypatch, bad):
+    """IPOPT's point with NaN or inf constraint multipliers (∇ₓL and ∂L/∂p then are):
+    the stationarity test would compare against NaN (never true, so never refused) and
+    the reactions be NaN — rodopt's own check refuses the point (``invalid_number``)."""
+    import sys
+    mod = sys.modules["rodopt.solve"]
+    real = mod.run_solver
+
+    def poisoned(nlp, x0, p, lam0=None):
+        x, lam, stats, status = real(nlp, x0, p, lam0)
+        return x, np.full_like(lam, bad), stats, status
+    scene = R.Scene(R.Rod(), R.Clamp(), R.Pin((0.7, -0.3, 0.0)))
+    good = R.solve(scene, 20)
+    assert good.success and good.stats.constraints > 0
+    monkeypatch.setattr(mod, "run_solver", poisoned)
+    res = R.solve(scene, 20)
+    assert not res.success and res.status == "invalid_number"

@@ -2,8 +2,8 @@
 each warm-started from its neighbours (a secant predictor, else the nearest converged
 point), ``batch`` points at a time in one IPOPT call (``rodopt.solve_many``), a failure
 retried from the nearest converged neighbour and then the default start, and one table
-row per point — never an exception for a point.  ``rodopt.analysis.sweep`` plans the
-chunks, runs them on an executor and keeps the rows.
+row per point — never an exception for a point.  ``rodopt.analysis.grid`` plans the
+chunks; ``rodopt.analysis.sweep`` runs them on an executor and keeps the rows.
 """
 from __future__ import annotations
 

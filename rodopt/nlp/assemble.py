@@ -87,7 +87,7 @@ def checked_status(status: Status, finite: bool, viol: float,
         return make_status("infeasible_point", f"constraint violation {viol:.2e} > {FEASIBILITY_TOL:g}",
                         status.ipopt)
     r, force, roundoff = residual
-    if status.success and r > STATIONARITY_RTOL * force + roundoff:
+    if status.success and not r <= STATIONARITY_RTOL * force + roundoff:  # a NaN is refused too
         return make_status("not_stationary", f"residual {r:.2e} per unit length against forces up to "
                         f"{force:.2e} (B/L² units)", status.ipopt)
     return status
@@ -362,6 +362,14 @@ def analyse_lateral(sol: Solution) -> Stability:
     return stab.analyse(fnlp, x, p, lam)
 
 
+def _lazy_reactions(scene, p: np.ndarray, dLdp: np.ndarray, B: float, L: float, spin) -> LazyReactions:
+    """``reactions_of`` on first access, from copies of what it reads (a caller's later
+    change of ``res.solution.p`` does not change them, and the post-processing and shape
+    are not kept alive)."""
+    p, dLdp, spin = p.copy(), dLdp.copy(), None if spin is None else np.array(spin, dtype=float)
+    return LazyReactions(lambda: reactions_of(scene, p, dLdp, B, L, spin))
+
+
 def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: Status,
              post=None) -> tuple:
     """rodopt's own check of an IPOPT point: ``(status, post, violation, finite)``;
@@ -375,6 +383,11 @@ def evaluate(nlp, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray, status: Statu
         finite = bool(np.isfinite(post.bending + post.twist + post.work) and np.all(np.isfinite(post.g)))
         if finite and status.success:
             residual = stationarity(nlp, x, p, post)
+            if not (np.all(np.isfinite(post.dLdx)) and np.all(np.isfinite(post.dLdp))):
+                # NaN multipliers would make the stationarity test compare against NaN
+                # (never true, so never refused) and the reactions NaN
+                status = make_status("invalid_number", "the multipliers (∇ₓL, ∂L/∂p) contain NaN or inf",
+                                     status.ipopt)
     else:
         post = None
     status = checked_status(status, finite, viol, residual)
@@ -401,8 +414,7 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
             status = make_status("invalid_number", "the nodes or frames are not finite", status.ipopt)
         # computed when first read (rodopt.result.LazyReactions): a caller that never
         # reads them does not pay for them (a sweep's table does read them)
-        reactions = {} if st.start == "ring" else LazyReactions(
-            lambda: reactions_of(scene, p, post.dLdp, B, L, shape.state.spin))
+        reactions = {} if st.start == "ring" else _lazy_reactions(scene, p, post.dLdp, B, L, shape.state.spin)
         E_b, E_t, W = post.bending, post.twist, post.work
         contact = contact_of(scene, st, nlp, X, post.g, lam_g, B, L)
     else:

@@ -137,11 +137,15 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fus
                 jobs.append(subprocess.Popen([*cc, "-O1", "-fPIC", "-c", c, "-o", c[:-2] + ".o"], cwd=tmp,
                                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
             outputs = [(job, job.communicate()[0]) for job in jobs]
-        except OSError as exc:  # the compiler could not be started: stop the others first
+        except BaseException as exc:  # a compiler that cannot start, or an interrupt: stop the others
             for job in jobs:
                 job.kill()
                 job.wait()
-            raise ValueError(f"jit=True: running the C compiler {' '.join(cc)!r} failed: {exc}") from None
+                if job.stdout is not None:
+                    job.stdout.close()
+            if isinstance(exc, OSError):
+                raise ValueError(f"jit=True: running the C compiler {' '.join(cc)!r} failed: {exc}") from None
+            raise
         failed = [text for job, text in outputs if job.returncode != 0]
         lib = Path(tmp) / f"{key}.so"
         if not failed:
