@@ -500,3 +500,18 @@ def test_default_chunks_are_equal_and_a_whole_number_per_worker():
         assert n <= chunks * c < n + chunks  # equal chunks, the last at most one point short each
     assert G.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > G.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
     assert G.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= G.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)
+
+
+def test_a_point_whose_reactions_fail_is_a_row_that_says_so(monkeypatch):
+    """A single-level result computes its reactions when the row reads them: an error
+    there is the row's message (the equilibrium itself was checked), never the end of
+    the chunk."""
+    import rodopt.nlp.assemble as A
+
+    def broken(*args):
+        raise RuntimeError("no reactions today")
+    monkeypatch.setattr(A, "reactions_of", broken)
+    df = rodopt.sweep(cantilever, {"alpha": [1.0, 1.5, 2.0]}, 20, workers=1, stability=False, batch=1)
+    assert len(df) == 3 and df["success"].all() and df.attrs["complete"]
+    assert all("reactions failed: RuntimeError: no reactions today" in m for m in df["message"])
+    assert "start_fx" not in df.columns

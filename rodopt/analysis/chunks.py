@@ -190,7 +190,11 @@ def _result_fields(res, stability: bool) -> dict:
         return {**_nan_row(), **row}
     tip = np.asarray(res.tip, dtype=float)
     row.update(energy=float(res.energy), tip_x=float(tip[0]), tip_y=float(tip[1]), tip_z=float(tip[2]))
-    for name, r in res.reactions.items():
+    try:  # a single-level result computes its reactions here, on first read
+        reactions = dict(res.reactions)
+    except Exception as exc:  # noqa: BLE001 - reported in the row, never the end of the chunk
+        reactions, row["message"] = {}, f"reactions failed: {type(exc).__name__}: {exc}"
+    for name, r in reactions.items():
         for c, v in zip(COMPONENTS, (*np.asarray(r.force, float), *np.asarray(r.moment, float))):
             row[f"{name}_{c}"] = float(v)
     row["stability"], row["smallest_eigenvalue"] = "not computed", math.nan
