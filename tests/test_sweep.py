@@ -515,3 +515,19 @@ def test_a_point_whose_reactions_fail_is_a_row_that_says_so(monkeypatch):
     assert len(df) == 3 and df["success"].all() and df.attrs["complete"]
     assert all("reactions failed: RuntimeError: no reactions today" in m for m in df["message"])
     assert "start_fx" not in df.columns
+
+
+def test_a_dask_scheduler_without_workers_is_refused_not_waited_on(monkeypatch):
+    """A scheduler that no worker joins within ``CONNECT_TIMEOUT`` is bad input (a
+    ValueError that says what to start), not a sweep that waits for ever; a Client of the
+    user's own is left open."""
+    distributed = pytest.importorskip("distributed")
+    from rodopt.analysis import executors
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT", 1)
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None, silence_logs=50) as cluster:
+        with pytest.raises(ValueError, match="no worker joined within 1 s"):
+            rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, scheduler=cluster.scheduler_address)
+        with distributed.Client(cluster) as client:
+            with pytest.raises(ValueError, match="no worker joined"):
+                rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, scheduler=client)
+            assert client.status == "running"

@@ -24,7 +24,7 @@ from typing import Any, Callable, Optional
 
 #: chunks kept queued per worker, so that none waits for the driver
 QUEUED_PER_WORKER = 2
-#: seconds to wait for a Dask scheduler given by address
+#: seconds to wait for a Dask scheduler given by address, and for its first worker
 CONNECT_TIMEOUT = 10
 #: overhead of a task, seconds (measured by benchmarks/sweep_scaling.py on 2 cores:
 #: 1.4 ms for a local process pool, 9–10 ms for a Dask LocalCluster); sizes the chunks
@@ -294,8 +294,16 @@ def _dask_runner(scheduler) -> Runner:
     else:
         raise ValueError(f"scheduler must be an address ('tcp://host:8786') or a distributed.Client, "
                          f"got {type(scheduler).__name__}")
-    threads = sum(client.nthreads().values()) or 1
     where = getattr(getattr(client, "scheduler", None), "address", None) or str(scheduler)
+    if not client.nthreads():  # a scheduler without workers would leave the sweep waiting for ever
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+        except TimeoutError:
+            if owned is not None:
+                owned.close()
+            raise ValueError(f"scheduler {where}: no worker joined within {CONNECT_TIMEOUT} s "
+                             "(start `dask worker` processes in rodopt's environment)") from None
+    threads = sum(client.nthreads().values()) or 1
     return Runner("dask", threads, lambda: client.get_executor(pure=False),
                   close=owned.close if owned is not None else None,
                   description=f"Dask at {where} ({threads} threads)")
