@@ -26,7 +26,7 @@ import numpy as np
 
 from rodopt.nlp.assemble import Timing, assemble
 from rodopt.nlp.cache import get_batch
-from rodopt.nlp.guess import start_point, warm_multipliers
+from rodopt.nlp.guess import start_point, start_solution, warm_multipliers
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import (
@@ -237,7 +237,7 @@ def _start_multipliers(starts: list, begun: list, sts: tuple, base) -> Optional[
         if len(sts) > 1:
             lam = levels_multipliers(base, list(sts), s)
         else:
-            lam = warm_multipliers(s if isinstance(s, Solution) else getattr(s, "solution", None), sts[0], base)
+            lam = warm_multipliers(start_solution(s), sts[0], base)
         if not warm or lam is None:
             return None
         out.append(lam)

@@ -11,7 +11,7 @@ import numpy as np
 
 from rodopt.nlp.assemble import FEASIBILITY_TOL, Timing, assemble
 from rodopt.nlp.cache import get_nlp
-from rodopt.nlp.guess import initial_state, start_point, warm_multipliers
+from rodopt.nlp.guess import initial_state, start_point, start_solution, warm_multipliers
 from rodopt.nlp.ipopt import guarded_build, ipopt_options, run_solver
 from rodopt.nlp.parameters import check_edge_clamp_reach, scene_parameters, stacked_parameters
 from rodopt.nlp.richardson import solve_levels
@@ -247,9 +247,9 @@ def solve_structure(scene, st, p: np.ndarray, opts: dict, initial, graph: str, j
     nlp, reused = guarded_build(lambda: get_nlp(st, opts, graph, jit))
     build = 0.0 if reused else time.perf_counter() - t0
     x0, warm = start_point(nlp, st, scene, initial)
-    sol = initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
     # the multipliers too, when IPOPT is told to read them
-    lam0 = warm_multipliers(sol, st, nlp) if warm and opts.get("warm_start_init_point") == "yes" else None
+    lam0 = (warm_multipliers(start_solution(initial), st, nlp) if warm and opts.get("warm_start_init_point") == "yes"
+            else None)
     t1 = time.perf_counter()
     x, lam_g, ipstats, status = run_solver(nlp, x0, p, lam0)
     timing = Timing(build, time.perf_counter() - t1, reused, warm)

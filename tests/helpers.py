@@ -1,5 +1,6 @@
 """Shared test helpers: reference values computed once from ``rodopt.references``, the
-convergence-order estimator, and random polygons for the discrete-geometry and energy tests.
+convergence-order estimator, random polygons for the discrete-geometry and energy tests,
+and the framed test scene many tests share (``twisted_clamps``).
 
 Nothing here is a number recorded from rodopt's solver output.
 """
@@ -7,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+import rodopt
 from rodopt import references as ref
 from rodopt.problems.convergence import fitted_order as _rodopt_fitted_order
 
@@ -55,3 +57,11 @@ def random_polygon(rng, N, *, spread=5.0, max_turn=2.6):
     X = np.vstack([rng.normal(size=3), np.zeros((N, 3))])
     X[1:] = X[0] + np.cumsum(r[:, None] * d, axis=0)
     return X
+
+
+def twisted_clamps(turns: float) -> "rodopt.Scene":
+    """A rod (B = 1, C = 0.8) between two clamps, the end moved off the axis and turned
+    ``turns`` times about its tangent: a small framed scene whose shape depends on
+    ``turns`` (the framed model's test case for batches, compiled NLPs and warm starts)."""
+    return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+                        end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))

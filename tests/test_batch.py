@@ -5,6 +5,7 @@ mixed structures, 3D (framed) points, the warm start a Richardson result carries
 bad input."""
 import numpy as np
 import pytest
+from helpers import twisted_clamps
 
 import rodopt
 from rodopt.references import cantilever_tip_load
@@ -107,11 +108,7 @@ def test_mixed_structures_are_grouped_and_each_matches_a_lone_solve():
 
 def test_framed_points_in_a_batch():
     """3D points (the framed model: a twisted clamped-clamped rod under end rotations)."""
-    def twisted(turns):
-        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8),
-                            start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
-    scenes = [twisted(t) for t in (0.2, 0.25, 0.3, 0.35)]
+    scenes = [twisted_clamps(t) for t in (0.2, 0.25, 0.3, 0.35)]
     first = rodopt.solve(scenes[0], 24)
     many = rodopt.solve_many(scenes, 24, initial=first, batch=4)
     for s, m in zip(scenes, many):
@@ -149,15 +146,12 @@ def test_the_sweep_batches_planar_lines_by_default_and_3d_points_only_when_asked
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
     assert planar["batch"].max() == 16 and planar["success"].all()
 
-    def twisted(turns):
-        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
     turns = [0.1, 0.15, 0.2, 0.25, 0.3]
-    framed = rodopt.sweep(twisted, {"turns": turns}, 10, workers=1, stability=False)
+    framed = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False)
     assert set(framed["model"]) == {"framed"} and set(framed["batch"]) == {1} and framed["success"].all()
     # asked for: the first two points alone (the secant needs two), the other three in one
     # call padded to four
-    asked = rodopt.sweep(twisted, {"turns": turns}, 10, workers=1, stability=False, batch=4)
+    asked = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False, batch=4)
     assert list(asked["batch"]) == [1, 1, 3, 3, 3] and asked["success"].all()
     np.testing.assert_allclose(asked["energy"], framed["energy"], rtol=1e-9)
 
@@ -200,13 +194,10 @@ def test_framed_richardson_points_and_contact_multipliers_in_a_batch():
     ``branch_mismatch``, ``extrapolated`` per point) gives the lone solve's result; and a
     batch of contact points warm-started with IPOPT's multipliers
     (``CONTACT_WARM_START``) gives the lone solves' contact forces."""
-    def twisted(turns):
-        return rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.8), start=rodopt.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                            end=rodopt.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
-    first = rodopt.solve(twisted(0.2), 8, richardson=2)
-    many = rodopt.solve_many([twisted(t) for t in (0.22, 0.24, 0.26)], 8, initial=first, batch=3, richardson=2)
+    first = rodopt.solve(twisted_clamps(0.2), 8, richardson=2)
+    many = rodopt.solve_many([twisted_clamps(t) for t in (0.22, 0.24, 0.26)], 8, initial=first, batch=3, richardson=2)
     for t, m in zip((0.22, 0.24, 0.26), many):
-        alone = rodopt.solve(twisted(t), 8, richardson=2, initial=first)
+        alone = rodopt.solve(twisted_clamps(t), 8, richardson=2, initial=first)
         assert m.success and m.stats.extra["batch"]["alone"] is None and len(m.levels) == 2
         np.testing.assert_allclose(m.positions, alone.positions, atol=1e-7)
 

@@ -3,6 +3,7 @@ equilibria as the symbolic NLP, compiled once, loaded from disk afterwards, and 
 error without a compiler.  Each compile takes about half a second."""
 import numpy as np
 import pytest
+from helpers import twisted_clamps
 
 import rodopt as R
 from rodopt.nlp import compiled
@@ -99,12 +100,9 @@ def test_a_compiled_richardson_result_warm_starts_the_next_framed_point(cache):
     stack's post: a framed warm start (whose retwist unpacks each level) must not hand a
     level the whole vector (it raised a CasADi shape error, and a sweep fell back to cold
     starts).  The warm point must equal the cold one (the same NLP, IPOPT tol 1e-10)."""
-    def twisted(turns):
-        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                            end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
-    first = R.solve(twisted(0.2), 6, richardson=2, jit=True)
-    warm = R.solve(twisted(0.25), 6, richardson=2, jit=True, initial=first)
-    cold = R.solve(twisted(0.25), 6, richardson=2, jit=True)
+    first = R.solve(twisted_clamps(0.2), 6, richardson=2, jit=True)
+    warm = R.solve(twisted_clamps(0.25), 6, richardson=2, jit=True, initial=first)
+    cold = R.solve(twisted_clamps(0.25), 6, richardson=2, jit=True)
     assert first.success and warm.success and warm.stats.warm_start and warm.stats.model == "framed"
     np.testing.assert_allclose(warm.positions, cold.positions, atol=1e-8)
     assert warm.twist_energy == pytest.approx(cold.twist_energy, rel=1e-7)
@@ -116,14 +114,11 @@ def test_a_compiled_batch_maps_the_point_library_and_gives_the_symbolic_batch(ca
     the batch's points are the symbolic batch's (the same NLP and IPOPT iterates, up to
     the round-off of compiled against interpreted evaluation), framed Richardson levels
     and one planar level alike."""
-    def twisted(turns):
-        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
 
     def planar(alpha):
         return R.Scene(R.Rod(), R.Clamp(), R.Free(force=(0, -alpha, 0)))
 
-    for make, N, kw, values in ((twisted, 6, {"richardson": 2}, (0.22, 0.24, 0.26)),
+    for make, N, kw, values in ((twisted_clamps, 6, {"richardson": 2}, (0.22, 0.24, 0.26)),
                                 (planar, 20, {}, (2.1, 2.2, 2.3))):
         first = R.solve(make(values[0] - 0.02), N, **kw)
         scenes = [make(v) for v in values]
@@ -191,8 +186,7 @@ def test_only_small_non_planar_nlps_are_compiled_from_their_sx_graph(monkeypatch
     ``SX_COMPILE_LIMIT`` instructions from the MX graph (the solver left as it was)."""
     from rodopt.nlp.build import RodNLP
     from rodopt.nlp.structure import structure_of
-    framed = R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                     end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2))
+    framed = twisted_clamps(0.2)
     ipopt = {"print_level": 0, "sb": "yes"}
     st = structure_of(framed, 8)
     sym = RodNLP(st, ipopt)
@@ -214,12 +208,9 @@ def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
     (one per call: the same NLP, IPOPT tol 1e-10)."""
     from rodopt.batch import BATCH_3D_JIT
 
-    def twisted(turns):
-        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
     grid = {"turns": np.linspace(0.2, 0.3, 12)}
-    jit = R.sweep(twisted, grid, 8, workers=1, stability=False, jit=True)
-    sym = R.sweep(twisted, grid, 8, workers=1, stability=False)
+    jit = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False, jit=True)
+    sym = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False)
     assert jit["success"].all() and sym["success"].all()
     assert (jit["batch"] == BATCH_3D_JIT).sum() >= 8 and set(sym["batch"]) == {1}
     for c in ("tip_x", "tip_y", "tip_z", "energy", "start_mx"):
@@ -242,8 +233,7 @@ def test_a_failed_compile_leaves_nothing_and_a_library_serves_every_hessian_opti
         R.solve(SCENE, 10, jit=True)
     assert list(cache.iterdir()) == []
     monkeypatch.delenv("CC")
-    framed = R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                     end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=0.2))
+    framed = twisted_clamps(0.2)
     lbfgs = R.solve(framed, 6, jit=True, ipopt={"hessian_approximation": "limited-memory"})
     exact = R.solve(framed, 6, jit=True)
     sym = R.solve(framed, 6)

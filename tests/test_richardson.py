@@ -3,7 +3,7 @@ the α = 2 cantilever.  The error expansion is a₂h² + a₃h³ + O(h⁴) (the 
 straight half edge at the free end), so two levels give order 3 and three levels order 4."""
 import numpy as np
 import pytest
-from helpers import TIP_ALPHA2
+from helpers import TIP_ALPHA2, twisted_clamps
 
 import rodopt as R
 
@@ -119,15 +119,12 @@ def test_richardson_levels_start_from_their_multipliers_when_ipopt_reads_them(mo
     batch.  Without them IPOPT reads zero multipliers and has to iterate."""
     import rodopt.nlp.richardson as rich
 
-    def twisted(turns):
-        return R.Scene(R.Rod(1.0, 1.0, 0.8), start=R.Clamp((0, 0, 0), (1, 0, 0), (0, 1, 0)),
-                       end=R.Clamp((0.9, 0.1, 0.05), (1, 0, 0), (0, 1, 0), turns=turns))
     warm = {"warm_start_init_point": "yes"}
-    first = R.solve(twisted(0.2), 8, richardson=2)
-    again = R.solve(twisted(0.2), 8, richardson=2, initial=first, ipopt=warm)
-    batch = R.solve_many([twisted(0.2)] * 2, 8, richardson=2, initial=first, ipopt=warm, batch=2)
+    first = R.solve(twisted_clamps(0.2), 8, richardson=2)
+    again = R.solve(twisted_clamps(0.2), 8, richardson=2, initial=first, ipopt=warm)
+    batch = R.solve_many([twisted_clamps(0.2)] * 2, 8, richardson=2, initial=first, ipopt=warm, batch=2)
     assert again.success and again.stats.iterations == 0
     assert [b.stats.iterations for b in batch] == [0, 0] and batch[0].stats.extra["batch"]["alone"] is None
     monkeypatch.setattr(rich, "levels_multipliers", lambda *args: None)
-    zeros = R.solve(twisted(0.2), 8, richardson=2, initial=first, ipopt=warm)
+    zeros = R.solve(twisted_clamps(0.2), 8, richardson=2, initial=first, ipopt=warm)
     assert zeros.success and zeros.stats.iterations >= 1

@@ -312,6 +312,12 @@ def warm_start(nlp, st, sol, scene, x0: Optional[np.ndarray] = None) -> Optional
     return x
 
 
+def start_solution(initial) -> Optional[Solution]:
+    """The NLP point a start carries: a ``Result``'s solution, a ``Solution`` itself, else
+    None (a curve, a default start)."""
+    return initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
+
+
 def warm_multipliers(sol, st, nlp) -> Optional[np.ndarray]:
     """The constraint multipliers (m,) of the NLP point ``sol`` for ``nlp`` (structure
     ``st``), or None: only a point of the very same structure has the same rows (a
@@ -325,8 +331,7 @@ def start_point(nlp, st, scene, initial) -> tuple:
     """The start ``(x0, warm)`` of a single solve of ``scene`` by ``nlp`` (structure
     ``st``): the exact NLP point of a ``Result``/``Solution`` of the same variables
     (``warm``), else ``initial`` as a curve (``initial_state``; ``ring_state`` for a Ring)."""
-    sol = initial.solution if isinstance(initial, Result) else initial if isinstance(initial, Solution) else None
-    x0 = warm_start(nlp, st, sol, scene)
+    x0 = warm_start(nlp, st, start_solution(initial), scene)
     if x0 is not None:
         return x0, True
     if isinstance(initial, Solution):
