@@ -72,7 +72,7 @@ def seek_stable(res: Result, resolve, prefer: Optional[np.ndarray]) -> Result:
 
 def is_far(scene) -> bool:
     """Whether ``scene`` is held far from the origin (see ``FAR``)."""
-    return float(np.max(np.abs(scene.anchor))) > FAR * scene.rod.length
+    return max(map(abs, scene.anchor.tolist())) > FAR * scene.rod.length  # plain floats: every solve runs this
 
 
 def dead_load_total(scene) -> np.ndarray:

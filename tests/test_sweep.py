@@ -500,6 +500,27 @@ def test_default_chunks_are_equal_and_a_whole_number_per_worker():
         assert n <= chunks * c < n + chunks  # equal chunks, the last at most one point short each
     assert G.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > G.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
     assert G.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= G.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)
+    # in this process (no task overhead): about INLINE_CHUNK_SECONDS of work, above the
+    # pools' 250-point bound, so that each chunk's cold first points are a small share
+    assert G.default_chunk_size(1000, 1, 1e-3, 0.0, 16) == 1000
+    assert G.default_chunk_size(1000, 1, 0.1, 0.0, 1) == int(G.INLINE_CHUNK_SECONDS / 0.1)
+
+
+def test_the_blas_limit_holds_inside_and_is_undone_after():
+    """``blas_limit``: one BLAS thread while a chunk runs, the previous count after, also
+    once the process keeps its ThreadpoolController (after CasADi's OpenBLAS is loaded by
+    a first IPOPT solver)."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    from rodopt.analysis.chunks import BLAS_THREADS, blas_limit
+    rodopt.solve(cantilever(1.0), 8)  # loads CasADi's OpenBLAS
+    for _ in range(2):  # the second time through the kept controller
+        before = {i["filepath"]: i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"}
+        with blas_limit():
+            inside = [i for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"]
+            assert any(i["prefix"] == "libcasadi-tp-openblas" for i in inside)
+            assert all(i["num_threads"] == BLAS_THREADS for i in inside)
+        after = {i["filepath"]: i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"}
+        assert after == before
 
 
 def test_a_point_whose_reactions_fail_is_a_row_that_says_so(monkeypatch):

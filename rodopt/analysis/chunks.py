@@ -218,10 +218,24 @@ def blas_limit():
     except ImportError:  # pragma: no cover - the extra brings it
         return contextlib.nullcontext()
     _register_casadi_openblas(threadpoolctl)
-    return threadpoolctl.threadpool_limits(limits=BLAS_THREADS, user_api="blas")
+    return _blas_controller(threadpoolctl).limit(limits=BLAS_THREADS, user_api="blas")
 
 
 _CASADI_BLAS = []
+#: the ThreadpoolController of this process, once it has found CasADi's OpenBLAS: making
+#: one scans every loaded library (≈ 1.8 ms, at each of a sweep's chunks), its ``limit``
+#: then costs ≈ 10 µs.  CasADi loads its OpenBLAS with the first IPOPT solver, so until
+#: then a new controller is made at each call (one made earlier would miss it).
+_CONTROLLER: list = []
+
+
+def _blas_controller(threadpoolctl):
+    if _CONTROLLER:
+        return _CONTROLLER[0]
+    controller = threadpoolctl.ThreadpoolController()
+    if any(lib.prefix == "libcasadi-tp-openblas" for lib in controller.lib_controllers):
+        _CONTROLLER.append(controller)
+    return controller
 
 
 def _register_casadi_openblas(threadpoolctl) -> None:

@@ -43,11 +43,23 @@ def param_slices() -> dict[str, slice]:
     return _SLICES
 
 
+#: whether each entry of ``PARAM_ORDER`` is a scalar
+_SCALAR = tuple(PARAM_SIZES[name] == 1 for name in PARAM_ORDER)
+
+
 def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
-    """The fixed block in ``PARAM_ORDER``."""
-    out = np.empty(FIXED_SIZE)
-    for name in PARAM_ORDER:
-        out[_SLICES[name]] = p[name]
+    """The fixed block in ``PARAM_ORDER`` (a scalar entry a float or a 1-array, the others
+    sequences of their ``PARAM_SIZES``)."""
+    vals: list = []
+    for name, scalar in zip(PARAM_ORDER, _SCALAR):  # a list, then one array: half the time of slice writes
+        v = p[name]
+        if scalar and v.__class__ is float:
+            vals.append(v)
+        else:  # a sequence, or a scalar as a 1-array
+            vals.extend(v)
+    out = np.array(vals, dtype=float)
+    if out.size != FIXED_SIZE:
+        raise ValueError(f"the fixed parameter block has {out.size} numbers, expected {FIXED_SIZE}")
     return out
 
 
