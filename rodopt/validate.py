@@ -15,8 +15,9 @@ def finite_scalar(name: str, value: float, *, positive: bool = False) -> float:
     Only real numbers are accepted: a string (``"1.0"``) or a bool (``True``) is an
     error, not a number.
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
+    if value.__class__ is not float and value.__class__ is not int:  # (a bool's class is bool)
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError, OverflowError):
@@ -41,9 +42,10 @@ def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[f
                 and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             return value
     if (isinstance(value, tuple) and len(value) in (2, 3)
-            and all(isinstance(v, (float, int)) and not isinstance(v, bool) for v in value)):
+            and all(v.__class__ is float or v.__class__ is int
+                    or (isinstance(v, (float, int)) and not isinstance(v, bool)) for v in value)):
         try:
-            v = tuple(float(x) for x in value) + ((0.0,) if len(value) == 2 else ())
+            v = tuple(map(float, value)) + ((0.0,) if len(value) == 2 else ())
         except OverflowError:  # a huge int: the checks below say what is wrong
             v = (math.inf,)
         if all(math.isfinite(x) for x in v):  # the common case, without numpy
