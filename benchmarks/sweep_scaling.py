@@ -7,7 +7,8 @@ Measured, each as interleaved repeats in one process (this machine's speed drift
 1. points/s on one core (``workers=1``, the sweep in this process; ``batch`` = 16 points
    per IPOPT call, the default, and 1) against a warm-started
    ``scipy.integrate.solve_bvp`` loop at equal error (each α started from the previous
-   α's mesh and solution; its tolerance the largest of a ladder that meets 1e-6);
+   α's mesh and solution; its tolerance the largest of a ladder that meets 1e-6); the
+   headline ratio from ``PAIRS`` adjacent pairs of the two runs, in alternating order;
 2. 2 local worker processes against 1 (target ≥ 1.8×): a pool started for each sweep
    (``workers=2``) and a ``rodopt.LocalPool(2)`` kept between the sweeps (its workers
    fork once);
@@ -56,6 +57,10 @@ CHUNKS = (1, 2, 5, 10, 25, 50, 125, 250)
 LONG = 10_000
 #: the throughput with stability verdicts is measured on the first this many points
 STABILITY_POINTS = 200
+#: the headline ratio: this many adjacent pairs of a one-core sweep and the solve_bvp
+#: loop, in alternating order (this VM's speed moves by ±30 % from one 0.3 s run to the
+#: next, so runs seconds apart in a repeat of six disagree more than adjacent ones)
+PAIRS = 12
 
 
 def cantilever(alpha: float):
@@ -328,6 +333,21 @@ def main() -> None:
         long_ratio.append(t1 / t2)
         say(f"long sweep ({LONG} points): one core {LONG / t1:.0f}, 2 workers {LONG / t2:.0f} points/s, "
             f"ratio {t1 / t2:.2f}")
+    # --- the headline: adjacent pairs, alternating which runs first
+    adjacent, adjacent_one, adjacent_bvp, skipped = [], [], [], 0
+    for i in range(PAIRS if rep > 1 else 2):
+        idle("a pair of one core and solve_bvp")
+        order = (0, 1) if i % 2 == 0 else (1, 0)
+        jobs = (lambda: run_sweep(workers=1), lambda: bvp_loop(ALPHAS, bvp_tol))
+        runs = {k: timed_own(jobs[k]) for k in order}
+        if max(r[1] for r in runs.values()) > 0.10:
+            skipped += 1
+            continue
+        adjacent_one.append(1000 / runs[0][0])
+        adjacent_bvp.append(1000 / runs[1][0])
+        adjacent.append(runs[1][0] / runs[0][0])
+    say(f"adjacent pairs: one core {fmt_range(adjacent_one)}, solve_bvp {fmt_range(adjacent_bvp)} points/s, "
+        f"ratio {fmt_range(adjacent, '{:.2f}')} ({len(adjacent)} pairs, {skipped} not counted: other jobs > 10 %)")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]
     ratio_two = [b / a for a, b in zip(one, two)]
     ratio_kept = [b / a for a, b in zip(one, kept)]
@@ -423,7 +443,10 @@ def main() -> None:
          f"| one core (`workers=1`), points/s | {fmt_range(one)} |",
          f"| one core with stability verdicts (first {STABILITY_POINTS} α), points/s | {fmt_range(one_stab)} |",
          f"| warm-started solve_bvp loop, points/s | {fmt_range(bvp)} |",
-         f"| rodopt / solve_bvp (pairwise; target ≥ 2, goal 3) | {fmt_range(ratio_bvp, '{:.2f}')} |",
+         f"| rodopt / solve_bvp, {len(adjacent)} adjacent pairs of runs (alternating order; target ≥ 2, "
+         f"goal 3) | **{fmt_range(adjacent, '{:.2f}')}** |",
+         f"| the same pairs: one core; solve_bvp, points/s | {fmt_range(adjacent_one)}; {fmt_range(adjacent_bvp)} |",
+         f"| rodopt / solve_bvp within the repeats above (runs up to six apart) | {fmt_range(ratio_bvp, '{:.2f}')} |",
          f"| one core, one point per IPOPT call (`batch=1`), points/s | {fmt_range(single)} |",
          f"| `batch=1` / solve_bvp (pairwise) | {fmt_range(ratio_single, '{:.2f}')} |",
          f"| `batch=16` / `batch=1` (pairwise) | {fmt_range(gain, '{:.2f}')} |",
@@ -464,7 +487,8 @@ def main() -> None:
           "a tenth of the work.", "", "Log:", "", "```", *log, "```", ""]
     Path(args.out).write_text("\n".join(L))
     Path(args.out).with_suffix(".json").write_text(json.dumps(
-        {"machine": info, "one": one, "single": single, "two": two, "point_slowdown": slowdown,
+        {"machine": info, "adjacent_ratio": adjacent, "adjacent_one": adjacent_one, "adjacent_bvp": adjacent_bvp,
+         "one": one, "single": single, "two": two, "point_slowdown": slowdown,
          "control_scaling": control, "solves_scaling": solves, "long_ratio": long_ratio, "bvp": bvp,
          "one_stability": one_stab,
          "dask": dask_r,
