@@ -501,8 +501,8 @@ def test_default_chunks_are_equal_and_a_whole_number_per_worker():
     assert G.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > G.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
     assert G.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= G.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)
     # in this process (no task overhead): about INLINE_CHUNK_SECONDS of work, above the
-    # pools' 250-point bound, so that each chunk's cold first points are a small share
-    assert G.default_chunk_size(1000, 1, 1e-3, 0.0, 16) == 1000
+    # pools' bound, so that each chunk's cold first points are a small share
+    assert G.default_chunk_size(4000, 1, 1e-3, 0.0, 16) == 4000 > G.CHUNK_BOUNDS[1]
     assert G.default_chunk_size(1000, 1, 0.1, 0.0, 1) == int(G.INLINE_CHUNK_SECONDS / 0.1)
 
 

@@ -11,15 +11,17 @@ import numpy as np
 from .chunks import COMPONENTS
 from .table import BODY, HEAD, TAIL
 
-#: default chunk sizes stay within these bounds (see ``default_chunk_size``) ...
-CHUNK_BOUNDS = (4, 250)
+#: default chunk sizes stay within these bounds (see ``default_chunk_size``) ... (the
+#: upper one was 250: on 10 000 planar points it bound the optimum ≈ 600 of two local
+#: workers, whose two cold first points a chunk then cost 10–20 % of the sweep)
+CHUNK_BOUNDS = (4, 1000)
 #: ... and below this many seconds of work; with batching, at least this many batches
 CHUNK_SECONDS = 30.0
 CHUNK_BATCHES = 4
 #: in this process (no task overhead) a chunk is about this many seconds of work, not
 #: bounded by ``CHUNK_BOUNDS[1]``: its checkpoint and the progress bar move that often,
 #: an interrupt loses at most that, and each chunk's cold first points are a small share
-#: (250-point chunks of the planar cantilever: 6 % of a 1000-point sweep)
+#: (250-point chunks of the planar cantilever cost 6 % of a 1000-point sweep)
 INLINE_CHUNK_SECONDS = 5.0
 
 
