@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Sequence
+from typing import Sequence, Tuple
 
 import numpy as np
+
+#: a 3-vector as the scene dataclasses hold it (what ``vector3`` returns)
+Vec3 = Tuple[float, float, float]
 
 
 def finite_scalar(name: str, value: float, *, positive: bool = False) -> float:
