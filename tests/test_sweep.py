@@ -8,6 +8,7 @@ import multiprocessing
 import os
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -536,6 +537,34 @@ def test_a_point_whose_reactions_fail_is_a_row_that_says_so(monkeypatch):
     assert len(df) == 3 and df["success"].all() and df.attrs["complete"]
     assert all("reactions failed: RuntimeError: no reactions today" in m for m in df["message"])
     assert "start_fx" not in df.columns
+
+
+def test_a_dask_sweep_whose_workers_all_leave_stops_incomplete_and_resumes(tmp_path, monkeypatch):
+    """A real ``LocalCluster`` whose only worker leaves after the first chunk and is never
+    replaced: the sweep stops after ``WORKERLESS_SECONDS`` without a worker (incomplete,
+    saying why) instead of waiting for ever; run again with the same output, the rest is
+    solved here, no point missing or twice."""
+    distributed = pytest.importorskip("distributed")
+    from rodopt.analysis import executors
+    monkeypatch.setattr(executors, "WORKERLESS_SECONDS", 1.0)
+    alphas = np.linspace(0.5, 6.0, 24)
+    out = tmp_path / "left.parquet"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
+        def leave(done, total):  # after the first chunk: the worker goes, none comes back
+            if client.nthreads():
+                cluster.scale(0)
+                deadline = time.monotonic() + 20
+                while client.nthreads() and time.monotonic() < deadline:
+                    time.sleep(0.05)
+        df = rodopt.sweep(cantilever, {"alpha": alphas}, 20, out=out, scheduler=client, chunk_size=2,
+                          stability=False, progress=leave)
+        assert client.status == "running"  # the user's Client is left open
+    assert not df.attrs["complete"] and "no worker for 1 s" in df.attrs["message"]
+    assert 2 <= len(df) < 24 and df["point"].is_unique and df["success"].all()
+    rest = rodopt.sweep(cantilever, {"alpha": alphas}, 20, out=out, workers=1, stability=False)
+    assert rest.attrs["complete"] and sorted(rest["point"]) == list(range(24)) and rest["success"].all()
+    assert sorted(pd.read_parquet(out)["point"]) == list(range(24))
 
 
 def test_a_dask_scheduler_without_workers_is_refused_not_waited_on(monkeypatch):

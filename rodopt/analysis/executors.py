@@ -26,6 +26,11 @@ from typing import Any, Callable, Optional
 QUEUED_PER_WORKER = 2
 #: seconds to wait for a Dask scheduler given by address, and for its first worker
 CONNECT_TIMEOUT = 10
+#: a Dask sweep whose cluster has had no worker for this many seconds stops, incomplete
+#: and resumable (Dask keeps the tasks for workers that may never come)
+WORKERLESS_SECONDS = 60.0
+#: how often the driver looks at the cluster while no chunk finishes, seconds
+POLL_SECONDS = 1.0
 #: overhead of a task, seconds (measured by benchmarks/sweep_scaling.py on 2 cores:
 #: 1.4 ms for a local process pool, 9–10 ms for a Dask LocalCluster); sizes the chunks
 TASK_SECONDS = {"inline": 0.0, "processes": 0.0015, "dask": 0.010}
@@ -153,12 +158,17 @@ class Runner:
         Incremented when a broken process pool is replaced.
     task_seconds : float
         Overhead of a task (``TASK_SECONDS``).
+    stalled : callable or None
+        Called while no chunk finishes (every ``POLL_SECONDS``): why the sweep cannot go
+        on (a message), or None.  None for local runners (a broken pool is replaced).
     """
 
     def __init__(self, kind: str, workers: int, make: Callable[[], cf.Executor],
                  close: Optional[Callable[[], None]] = None, description: str = "",
-                 owned: bool = True, replace: Optional[Callable[[], cf.Executor]] = None) -> None:
+                 owned: bool = True, replace: Optional[Callable[[], cf.Executor]] = None,
+                 stalled: Optional[Callable[[], Optional[str]]] = None) -> None:
         self.kind, self.workers, self._make, self._close = kind, workers, make, close
+        self.stalled = stalled
         self._owned, self._replace = owned, replace or make
         self.submitted = False  # whether a task went to the executor (abort has workers to stop)
         self.window = 1 if kind == "inline" else QUEUED_PER_WORKER * workers
@@ -306,4 +316,27 @@ def _dask_runner(scheduler) -> Runner:
     threads = sum(client.nthreads().values()) or 1
     return Runner("dask", threads, lambda: client.get_executor(pure=False),
                   close=owned.close if owned is not None else None,
-                  description=f"Dask at {where} ({threads} threads)")
+                  description=f"Dask at {where} ({threads} threads)", stalled=_workerless(client, where))
+
+
+def _workerless(client, where: str) -> Callable[[], Optional[str]]:
+    """The ``Runner.stalled`` check of a Dask cluster: a message once it has had no
+    worker for ``WORKERLESS_SECONDS`` (all of them died or left and none came back)."""
+    import time
+    since: list = []
+
+    def check() -> Optional[str]:
+        try:
+            alive = bool(client.nthreads())
+        except Exception:  # noqa: BLE001 - the scheduler itself is gone: as no worker
+            alive = False
+        if alive:
+            since.clear()
+            return None
+        now = time.monotonic()
+        since[:1] = since[:1] or [now]
+        if now - since[0] < WORKERLESS_SECONDS:
+            return None
+        return (f"stopped: the Dask cluster at {where} has had no worker for {WORKERLESS_SECONDS:g} s "
+                "(the finished chunks are kept; run the sweep again with the same out= to resume)")
+    return check

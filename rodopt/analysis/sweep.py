@@ -284,6 +284,8 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
         tqdm = require("tqdm", "progress=True").tqdm
         bar = tqdm(total=total, initial=len(done), unit="pt", desc="sweep", file=sys.stderr, dynamic_ncols=True)
     import concurrent.futures as cf
+
+    from .executors import POLL_SECONDS
     queue, inflight, failures = deque(tasks), {}, Counter()
     try:
         while queue or inflight:
@@ -291,7 +293,13 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
                 task = queue.popleft()
                 fut, gen = runner.submit(run_chunk, task)
                 inflight[fut] = (task, gen)
-            finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
+            finished, _ = cf.wait(list(inflight), timeout=POLL_SECONDS if runner.stalled else None,
+                                  return_when=cf.FIRST_COMPLETED)
+            if not finished:
+                why = runner.stalled()
+                if why:
+                    return False, why
+                continue
             for fut in finished:
                 task, gen = inflight.pop(fut)
                 try:
