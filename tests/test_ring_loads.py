@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import rodopt as R
-from rodopt.nlp.build import gauge_reaction
+from rodopt.nlp.constraints import gauge_reaction
 from rodopt.problems.registry import load_problem
 from rodopt.references import pinched_ring, ring_on_point
 

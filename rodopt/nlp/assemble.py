@@ -22,6 +22,7 @@ from . import stability as stab
 from .build import RodNLP
 from .cache import cached
 from .checks import EPS10, FORCE_INDEX, bound_flags
+from .constraints import contact_nodes
 from .end_loads import rotation_failure
 from .parameters import FIXED_SIZE, bending_scale, param_slices, scene_parameters
 from .state import EdgeState
@@ -273,7 +274,6 @@ def contact_of(scene, st: Structure, nlp, X: np.ndarray, g: np.ndarray, lam_g: n
     active = np.zeros((K, st.N + 1), dtype=bool)
     rows = getattr(nlp, "contact_rows", None)
     if K and rows is not None:
-        from .build import contact_nodes
         nodes = np.asarray(contact_nodes(st))
         lam = lam_g[rows].reshape(K, len(nodes))
         gap_rows = g[rows].reshape(K, len(nodes))
@@ -299,7 +299,7 @@ ACTIVE_GAP = 1e-8
 
 
 def clearance_gradient(o, P: np.ndarray, a: float) -> np.ndarray:
-    """∇ of the NLP's clearance rows (``rodopt.nlp.build._clearance``) at points ``P``
+    """∇ of the NLP's clearance rows (``rodopt.nlp.constraints._clearance``) at points ``P``
     (n, 3): the unit normal along which obstacle ``o`` pushes, exactly at contact."""
     if isinstance(o, Plane):
         return np.tile(np.asarray(o.normal), (len(P), 1))

@@ -43,9 +43,10 @@ import casadi as ca
 import numpy as np
 
 from . import numeric
-from .build import PostValues, RodNLP, pack, unpack, variable_layout
+from .build import PostValues, RodNLP
 from .fused import Fused, levels_function
 from .ipopt import bounds_arrays, solver_options
+from .layout import pack, unpack, variable_layout
 from .stack import StackedNLP, split_levels, stack_layout
 from .structure import Structure
 

@@ -246,7 +246,7 @@ class Structure:
     @property
     def fixed_edges(self) -> tuple[bool, bool]:
         """Whether edge 1 / edge N is fixed by an edge clamp (a ring's gauge holds no edge:
-        it acts at node 0, ``rodopt.nlp.build.support_constraints``)."""
+        it acts at node 0, ``rodopt.nlp.constraints.support_constraints``)."""
         return (self.start == "clamp" and self.start_form == "edge",
                 self.end == "clamp" and self.end_form == "edge")
 

@@ -68,7 +68,7 @@ class Scene(Loaded):
     obstacles : tuple of Plane, Cylinder, Sphere
         Rigid, frictionless obstacles; the rod (``Rod.radius`` thick) does not
         penetrate them (inequality constraints on its nodes; see
-        ``rodopt.nlp.build.contact_constraints``).
+        ``rodopt.nlp.constraints.contact_constraints``).
     self_contact : bool
         Non-neighbouring parts of the rod keep a distance ≥ 2·``Rod.radius``
         (frictionless self-contact; see ``rodopt.nlp.self_contact``).
@@ -240,13 +240,13 @@ class Ring(Loaded):
     is held; its tangent (the two edge tangents that meet there, interpolated to the
     node) is held along ``tangent``; the node nearest arc length L/2 stays in the initial
     plane; and the first edge's material frame does not spin about its tangent
-    (``rodopt.nlp.build.ring_gauge``).  The tangent is held *at the node*, where a
+    (``rodopt.nlp.constraints.ring_gauge``).  The tangent is held *at the node*, where a
     continuum reference that fixes the tangent at a point holds it, so a loaded ring
     converges at O(h²) (holding the first edge put the gauge h/2 away: O(h)).
 
     The gauge is not a support.  Where the loads balance — no net force (checked here)
     and no net moment in the equilibrium's orientation — it carries no reaction
-    (``rodopt.nlp.build.gauge_reaction``).  Where they have a net moment there (a couple
+    (``rodopt.nlp.constraints.gauge_reaction``).  Where they have a net moment there (a couple
     on the initial circle, say: a free ring would turn until the forces line up), the
     gauge holds the ring against it; such a point is no equilibrium and is not reported
     as a success (status ``inaccurate``).  So orient the ring so that the loads balance
