@@ -53,7 +53,7 @@ def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
     vals: list = []
     for name, scalar in zip(PARAM_ORDER, _SCALAR):  # a list, then one array: half the time of slice writes
         v = p[name]
-        if scalar and v.__class__ is float:
+        if scalar and not isinstance(v, np.ndarray):  # a float or a numpy scalar
             vals.append(v)
         else:  # a sequence, or a scalar as a 1-array
             vals.extend(v)
