@@ -146,3 +146,13 @@ def test_import_rodopt_needs_only_the_core_dependencies():
         if extra:
             bad[str(path.relative_to(ROOT))] = sorted(extra)
     assert bad == {}
+
+
+def test_every_subpackage_is_installed():
+    """Each folder of rodopt with an ``__init__.py`` is in pyproject's ``packages`` (an
+    editable install finds a missing one; the README's ``pip install .`` would not)."""
+    import tomllib
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in PACKAGE.rglob("__init__.py")
+             if "__pycache__" not in p.parts}
+    assert found - listed == set()
