@@ -335,17 +335,21 @@ def main() -> None:
             f"ratio {t1 / t2:.2f}")
     # --- the headline: adjacent pairs, alternating which runs first
     adjacent, adjacent_one, adjacent_bvp, skipped = [], [], [], 0
-    for i in range(PAIRS if rep > 1 else 2):
+    pairs = PAIRS if rep > 1 else 2
+    n = len(ALPHAS)
+    jobs = (lambda: run_sweep(workers=1), lambda: bvp_loop(ALPHAS, bvp_tol))
+    while len(adjacent) < pairs and skipped < 2 * pairs:  # pairs on a busy machine are retried
         idle("a pair of one core and solve_bvp")
-        order = (0, 1) if i % 2 == 0 else (1, 0)
-        jobs = (lambda: run_sweep(workers=1), lambda: bvp_loop(ALPHAS, bvp_tol))
+        order = (0, 1) if (len(adjacent) + skipped) % 2 == 0 else (1, 0)
         runs = {k: timed_own(jobs[k]) for k in order}
         if max(r[1] for r in runs.values()) > 0.10:
             skipped += 1
             continue
-        adjacent_one.append(1000 / runs[0][0])
-        adjacent_bvp.append(1000 / runs[1][0])
+        adjacent_one.append(n / runs[0][0])
+        adjacent_bvp.append(n / runs[1][0])
         adjacent.append(runs[1][0] / runs[0][0])
+    if not adjacent:
+        raise SystemExit("no pair of one core and solve_bvp ran on an idle machine; try again with --wait-idle")
     say(f"adjacent pairs: one core {fmt_range(adjacent_one)}, solve_bvp {fmt_range(adjacent_bvp)} points/s, "
         f"ratio {fmt_range(adjacent, '{:.2f}')} ({len(adjacent)} pairs, {skipped} not counted: other jobs > 10 %)")
     ratio_bvp = [a / b for a, b in zip(one, bvp)]

@@ -322,7 +322,8 @@ SWEEP_HELP = ("Solves the problem at every point of the grid given by --set: NAM
               "The table (.parquet or .csv) has a row per point: parameters, status, energy, tip, reactions, "
               "stability verdict and smallest eigenvalue, iterations, times, the point it was started from.",
               "Exit codes: 0 every point converged, 1 the sweep completed but some points did not (their rows "
-              "say why), 2 bad input, 130 interrupted (finished points kept: run again to resume).")
+              "say why) or it stopped unfinished (a Dask cluster with no worker for 60 s; finished points "
+              "kept: run again to resume), 2 bad input, 130 interrupted (finished points kept).")
 SWEEP_FORMATS = ("parquet", "csv")
 #: columns --y accepts before the sweep has run (reaction columns are SUPPORT_fx ... _mz)
 SWEEP_COLUMNS = ("energy", "tip_x", "tip_y", "tip_z", "smallest_eigenvalue", "iterations", "attempts",
@@ -422,6 +423,7 @@ def cmd_sweep(args) -> int:
         written.append(args.map)
     if args.json:
         print(json.dumps({"problem": prob.name, "out": args.out, "complete": attrs["complete"],
+                          "stopped": attrs.get("stopped", ""),
                           "points": attrs["points"], "finished": len(table), "converged": ok,
                           "statuses": dict(statuses), "stability": dict(verdicts),
                           "seconds": attrs["seconds"], "points_per_second": rate, "runner": attrs["runner"],
@@ -436,9 +438,10 @@ def cmd_sweep(args) -> int:
             print("  stability  " + ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())))
         print(f"  wrote      {', '.join(written)} (checkpoints in {args.out}.parts/)")
     if not attrs["complete"]:
-        print(f"rodopt: interrupted: {len(table)} of {attrs['points']} points kept in {args.out}; "
+        why = attrs.get("stopped") or "interrupted"
+        print(f"rodopt: {why}: {len(table)} of {attrs['points']} points kept in {args.out}; "
               "run the same command again to resume", file=sys.stderr)
-        return 130
+        return 130 if why == "interrupted" else 1  # stopped (a cluster left without workers): not done
     return 0 if ok == len(table) else 1
 
 

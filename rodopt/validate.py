@@ -32,7 +32,7 @@ def finite_scalar(name: str, value: float, *, positive: bool = False) -> float:
     return v
 
 
-def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> tuple[float, float, float]:
+def vector3(name: str, value: Sequence[float], *, unit: bool = False) -> Vec3:
     """Return a 3-vector as a tuple of floats (normalised if ``unit``).
 
     Accepts 2-vectors for planar input (z = 0).  Raises ``ValueError`` naming ``name``

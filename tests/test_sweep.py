@@ -501,10 +501,13 @@ def test_default_chunks_are_equal_and_a_whole_number_per_worker():
         assert n <= chunks * c < n + chunks  # equal chunks, the last at most one point short each
     assert G.default_chunk_size(1000, 2, 4e-4, 6.5e-3, 16) > G.default_chunk_size(1000, 2, 4e-4, 1.5e-3, 16)
     assert G.default_chunk_size(0, 2, 4e-4, 1.5e-3, 16) >= G.CHUNK_BOUNDS[0]  # nothing left (a resumed sweep)
-    # in this process (no task overhead): about INLINE_CHUNK_SECONDS of work, above the
-    # pools' bound, so that each chunk's cold first points are a small share
-    assert G.default_chunk_size(4000, 1, 1e-3, 0.0, 16) == 4000 > G.CHUNK_BOUNDS[1]
-    assert G.default_chunk_size(1000, 1, 0.1, 0.0, 1) == int(G.INLINE_CHUNK_SECONDS / 0.1)
+    # in this process (no task overhead): about INLINE_CHUNK_SECONDS of work, so that each
+    # chunk's cold first points are a small share, up to CHUNK_BOUNDS' upper bound ...
+    assert G.default_chunk_size(1000, 1, 1e-3, 0.0, 16) == 1000 > G.INLINE_CHUNK_POINTS
+    assert G.default_chunk_size(10_000, 1, 1e-3, 0.0, 16) == G.CHUNK_BOUNDS[1]
+    # ... and never fewer than INLINE_CHUNK_POINTS where CHUNK_SECONDS allows
+    assert G.default_chunk_size(1000, 1, 0.03, 0.0, 1) == G.INLINE_CHUNK_POINTS
+    assert G.default_chunk_size(1000, 1, 1.0, 0.0, 1) == int(G.CHUNK_SECONDS / 1.0)
 
 
 def test_the_blas_limit_holds_inside_and_is_undone_after():
@@ -514,6 +517,8 @@ def test_the_blas_limit_holds_inside_and_is_undone_after():
     threadpoolctl = pytest.importorskip("threadpoolctl")
     from rodopt.analysis.chunks import BLAS_THREADS, blas_limit
     rodopt.solve(cantilever(1.0), 8)  # loads CasADi's OpenBLAS
+    with blas_limit():  # registers it with threadpoolctl (so that `before` lists it too)
+        pass
     for _ in range(2):  # the second time through the kept controller
         before = {i["filepath"]: i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"}
         with blas_limit():
@@ -561,10 +566,40 @@ def test_a_dask_sweep_whose_workers_all_leave_stops_incomplete_and_resumes(tmp_p
                           stability=False, progress=leave)
         assert client.status == "running"  # the user's Client is left open
     assert not df.attrs["complete"] and "no worker for 1 s" in df.attrs["message"]
+    assert "no worker for 1 s" in df.attrs["stopped"] and "same out= to resume" in df.attrs["stopped"]
     assert 2 <= len(df) < 24 and df["point"].is_unique and df["success"].all()
     rest = rodopt.sweep(cantilever, {"alpha": alphas}, 20, out=out, workers=1, stability=False)
     assert rest.attrs["complete"] and sorted(rest["point"]) == list(range(24)) and rest["success"].all()
+    assert rest.attrs["stopped"] == ""
     assert sorted(pd.read_parquet(out)["point"]) == list(range(24))
+
+
+def test_the_workerless_count_starts_again_after_chunks_finished():
+    """The check counts only an unbroken stretch of polls without a worker: polls more
+    than two apart mean chunks finished in between (the cluster had workers), so an
+    earlier gap does not shorten a later one."""
+    from rodopt.analysis import executors
+    alive, now = [False], [0.0]
+
+    class Client:
+        def nthreads(self):
+            return {"w": 1} if alive[0] else {}
+    check = executors._workerless(Client(), "tcp://x:1", clock=lambda: now[0])
+    wait = executors.WORKERLESS_SECONDS
+    for t in (0.0, 1.0, 2.0):  # a gap of 2 s ...
+        now[0] = t
+        assert check() is None
+    now[0] = 2.0 + wait  # ... then chunks finished for a long time without a poll, then a blip
+    assert check() is None
+    t0 = now[0]
+    while now[0] < t0 + wait - executors.POLL_SECONDS:  # an unbroken gap, one poll a second
+        now[0] += executors.POLL_SECONDS
+        assert check() is None
+    now[0] = t0 + wait
+    assert "no worker for" in check()
+    alive[0] = True
+    now[0] += executors.POLL_SECONDS
+    assert check() is None
 
 
 def test_a_dask_scheduler_without_workers_is_refused_not_waited_on(monkeypatch):

@@ -20,6 +20,7 @@ import gc
 import os
 import pickle
 import signal
+import time
 from typing import Any, Callable, Optional
 
 #: chunks kept queued per worker, so that none waits for the driver
@@ -158,7 +159,7 @@ class Runner:
         Incremented when a broken process pool is replaced.
     task_seconds : float
         Overhead of a task (``TASK_SECONDS``).
-    stalled : callable or None
+    stall_reason : callable or None
         Called while no chunk finishes (every ``POLL_SECONDS``): why the sweep cannot go
         on (a message), or None.  None for local runners (a broken pool is replaced).
     """
@@ -166,9 +167,9 @@ class Runner:
     def __init__(self, kind: str, workers: int, make: Callable[[], cf.Executor],
                  close: Optional[Callable[[], None]] = None, description: str = "",
                  owned: bool = True, replace: Optional[Callable[[], cf.Executor]] = None,
-                 stalled: Optional[Callable[[], Optional[str]]] = None) -> None:
+                 stall_reason: Optional[Callable[[], Optional[str]]] = None) -> None:
         self.kind, self.workers, self._make, self._close = kind, workers, make, close
-        self.stalled = stalled
+        self.stall_reason = stall_reason
         self._owned, self._replace = owned, replace or make
         self.submitted = False  # whether a task went to the executor (abort has workers to stop)
         self.window = 1 if kind == "inline" else QUEUED_PER_WORKER * workers
@@ -316,27 +317,32 @@ def _dask_runner(scheduler) -> Runner:
     threads = sum(client.nthreads().values()) or 1
     return Runner("dask", threads, lambda: client.get_executor(pure=False),
                   close=owned.close if owned is not None else None,
-                  description=f"Dask at {where} ({threads} threads)", stalled=_workerless(client, where))
+                  description=f"Dask at {where} ({threads} threads)", stall_reason=_workerless(client, where))
 
 
-def _workerless(client, where: str) -> Callable[[], Optional[str]]:
-    """The ``Runner.stalled`` check of a Dask cluster: a message once it has had no
-    worker for ``WORKERLESS_SECONDS`` (all of them died or left and none came back)."""
-    import time
-    since: list = []
+def _workerless(client, where: str, clock: Callable[[], float] = time.monotonic) -> Callable[[], Optional[str]]:
+    """The ``Runner.stall_reason`` check of a Dask cluster: a message once it has had no
+    worker for ``WORKERLESS_SECONDS`` (all of them died or left and none came back).  The
+    driver calls it only while no chunk finishes (every ``POLL_SECONDS``): a call longer
+    than two polls after the last one means chunks finished in between, and starts the
+    count again (``clock``: seconds, monotonic)."""
+    since = last = None
 
     def check() -> Optional[str]:
+        nonlocal since, last
+        now = clock()
+        if last is None or now - last > 2.0 * POLL_SECONDS:
+            since = None  # chunks finished since the last poll: the cluster had workers
+        last = now
         try:
             alive = bool(client.nthreads())
         except Exception:  # noqa: BLE001 - the scheduler itself is gone: as no worker
             alive = False
         if alive:
-            since.clear()
+            since = None
             return None
-        now = time.monotonic()
-        since[:1] = since[:1] or [now]
-        if now - since[0] < WORKERLESS_SECONDS:
+        since = now if since is None else since
+        if now - since < WORKERLESS_SECONDS:
             return None
-        return (f"stopped: the Dask cluster at {where} has had no worker for {WORKERLESS_SECONDS:g} s "
-                "(the finished chunks are kept; run the sweep again with the same out= to resume)")
+        return f"the Dask cluster at {where} has had no worker for {WORKERLESS_SECONDS:g} s"
     return check

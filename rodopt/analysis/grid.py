@@ -18,11 +18,14 @@ CHUNK_BOUNDS = (4, 1000)
 #: ... and below this many seconds of work; with batching, at least this many batches
 CHUNK_SECONDS = 30.0
 CHUNK_BATCHES = 4
-#: in this process (no task overhead) a chunk is about this many seconds of work, not
-#: bounded by ``CHUNK_BOUNDS[1]``: its checkpoint and the progress bar move that often,
-#: an interrupt loses at most that, and each chunk's cold first points are a small share
-#: (250-point chunks of the planar cantilever cost 6 % of a 1000-point sweep)
+#: in this process (no task overhead) a chunk is about this many seconds of work, so
+#: that each chunk's cold first points are a small share (250-point chunks of the planar
+#: cantilever cost 6 % of a 1000-point sweep), and its checkpoint and the progress bar
+#: still move that often ...
 INLINE_CHUNK_SECONDS = 5.0
+#: ... but at least this many points (where ``CHUNK_SECONDS`` allows): fewer cold
+#: starts cutting a grid line, each of which may also land on another branch
+INLINE_CHUNK_POINTS = 250
 
 
 @dataclass(frozen=True)
@@ -184,14 +187,15 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     cost (the sweep counts that cost in ``o``).  In this process (``o = 0``) chunks only
     bound what an interrupt loses and how often the checkpoint and the progress move:
     about ``INLINE_CHUNK_SECONDS`` of work each (``t`` the probe's point, solved alone,
-    so a batched sweep's chunks take less), without ``CHUNK_BOUNDS``' upper bound."""
+    so a batched sweep's chunks take less), at least ``INLINE_CHUNK_POINTS`` (within
+    ``CHUNK_SECONDS``) and at most ``CHUNK_BOUNDS``' upper bound."""
     lo, hi = CHUNK_BOUNDS
     t = max(point_seconds, 1e-4)
     share = -(-points // max(1, workers))
     if task_seconds > 0:
         c = min(math.sqrt(2.0 * points * task_seconds / (workers * t)), share, CHUNK_SECONDS / t, hi)
     else:
-        c = min(share, INLINE_CHUNK_SECONDS / t)
+        c = min(share, hi, max(INLINE_CHUNK_SECONDS / t, min(INLINE_CHUNK_POINTS, CHUNK_SECONDS / t)))
     if batch > 1:
         c = max(c, min(CHUNK_BATCHES * batch, share))
     # a whole number of chunks per worker, of equal size: with 7 chunks for 2 workers one

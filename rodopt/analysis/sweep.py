@@ -199,7 +199,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         scene or the solver raised), or ``self_passage`` (a self-contact point every
         start of which converged onto another branch: twist + writhe jumped from the
         neighbour's, the rod passed through itself; ``chunks.SELF_PASSAGE``).
-        ``df.attrs``: ``complete`` (False if interrupted), ``message``, ``seconds``,
+        ``df.attrs``: ``complete`` (False if interrupted or stopped), ``stopped`` (why:
+        ``"interrupted"``, or a Dask cluster without workers; ``""`` if complete), ``message``, ``seconds``,
         ``runner``.  On ``KeyboardInterrupt`` the finished points are returned (and
         written), as ``continuation`` does.
     """
@@ -263,7 +264,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
     counts = Counter(df["status"]) if len(df) else Counter()
     summary = f"{len(df)} of {len(g.points)} points: {ok} converged" + "".join(
         f", {n} {s}" for s, n in sorted(counts.items()) if s != "converged")
-    df.attrs.update(complete=complete, message=(message + "; " if message else "") + summary,
+    df.attrs.update(complete=complete, stopped="" if complete else message or "stopped",
+                    message=(message + "; " if message else "") + summary,
                     seconds=time.perf_counter() - t0, runner=runner.description, points=len(g.points))
     if path is not None:
         write_table(df, path, fmt)
@@ -293,12 +295,13 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
                 task = queue.popleft()
                 fut, gen = runner.submit(run_chunk, task)
                 inflight[fut] = (task, gen)
-            finished, _ = cf.wait(list(inflight), timeout=POLL_SECONDS if runner.stalled else None,
+            finished, _ = cf.wait(list(inflight), timeout=POLL_SECONDS if runner.stall_reason else None,
                                   return_when=cf.FIRST_COMPLETED)
             if not finished:
-                why = runner.stalled()
+                why = runner.stall_reason()
                 if why:
-                    return False, why
+                    return False, f"stopped: {why} (the finished chunks are kept" + (
+                        "; run the sweep again with the same out= to resume)" if store is not None else ")")
                 continue
             for fut in finished:
                 task, gen = inflight.pop(fut)

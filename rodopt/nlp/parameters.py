@@ -43,24 +43,37 @@ def param_slices() -> dict[str, slice]:
     return _SLICES
 
 
-#: whether each entry of ``PARAM_ORDER`` is a scalar
-_SCALAR = tuple(PARAM_SIZES[name] == 1 for name in PARAM_ORDER)
+#: ``(name, size)`` of each entry of the fixed block, in ``PARAM_ORDER``
+_ENTRIES = tuple((name, PARAM_SIZES[name]) for name in PARAM_ORDER)
 
 
 def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
-    """The fixed block in ``PARAM_ORDER`` (a scalar entry a float or a 1-array, the others
-    sequences of their ``PARAM_SIZES``)."""
+    """The fixed block in ``PARAM_ORDER``.
+
+    Parameters
+    ----------
+    p : dict
+        Every name of ``PARAM_SIZES``: a number (or a 1-array) for a scalar entry, a
+        sequence of ``PARAM_SIZES[name]`` numbers for the others (nondimensional).
+
+    Returns
+    -------
+    ndarray, (FIXED_SIZE,)
+    """
     vals: list = []
-    for name, scalar in zip(PARAM_ORDER, _SCALAR):  # a list, then one array: half the time of slice writes
+    for name, size in _ENTRIES:  # a list, then one array: about half the time of slice writes
         v = p[name]
-        if scalar and not isinstance(v, np.ndarray):  # a float or a numpy scalar
+        cls = v.__class__
+        if size == 1 and cls is float:  # the common cases first (a sweep builds this per point)
             vals.append(v)
-        else:  # a sequence, or a scalar as a 1-array
+        elif cls is tuple and len(v) == size:
             vals.extend(v)
-    out = np.array(vals, dtype=float)
-    if out.size != FIXED_SIZE:
-        raise ValueError(f"the fixed parameter block has {out.size} numbers, expected {FIXED_SIZE}")
-    return out
+        else:  # a numpy value, a list, an int: checked like the slice it fills
+            a = np.asarray(v, dtype=float).reshape(-1)
+            if a.size != size:
+                raise ValueError(f"parameter {name!r} has {a.size} numbers, expected {size}")
+            vals.extend(a.tolist())
+    return np.array(vals, dtype=float)
 
 
 def point_size(st: Structure) -> int:

@@ -9,6 +9,8 @@ moments in N m, distributed loads in N/m.  rodopt nondimensionalises internally 
 """
 from __future__ import annotations
 
+from rodopt.validate import Vec3
+
 from .loads import PointLoad, UniformLoad
 from .obstacles import Cylinder, Obstacle, Plane, Sphere
 from .rod import NATURAL_SAMPLES, Rod
@@ -16,4 +18,4 @@ from .scenes import Loaded, Ring, Scene
 from .supports import Clamp, Free, Pin, PointSupport, Support
 
 __all__ = ["NATURAL_SAMPLES", "Clamp", "Cylinder", "Free", "Loaded", "Obstacle", "Pin", "Plane", "PointLoad",
-           "PointSupport", "Ring", "Rod", "Scene", "Sphere", "Support", "UniformLoad"]
+           "PointSupport", "Ring", "Rod", "Scene", "Sphere", "Support", "UniformLoad", "Vec3"]
