@@ -55,6 +55,8 @@ BVP_TOLS = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 CHUNKS = (1, 2, 5, 10, 25, 50, 125, 250)
 #: points of the long sweep (the two-worker scaling without the fixed costs of a short one)
 LONG = 10_000
+#: adjacent pairs of the long sweep on one core and on the kept LocalPool of 2
+LONG_PAIRS = 6
 #: the throughput with stability verdicts is measured on the first this many points
 STABILITY_POINTS = 200
 #: the headline ratio: this many adjacent pairs of a one-core sweep and the solve_bvp
@@ -333,6 +335,24 @@ def main() -> None:
         long_ratio.append(t1 / t2)
         say(f"long sweep ({LONG} points): one core {LONG / t1:.0f}, 2 workers {LONG / t2:.0f} points/s, "
             f"ratio {t1 / t2:.2f}")
+    # the kept pool on the long sweep: adjacent pairs with one core, alternating which runs first
+    long_kept, kept_skipped = [], 0
+
+    def long_sweep(w):
+        return timed_own(lambda: rodopt.sweep(cantilever, {"alpha": long_alphas}, N, richardson=RICHARDSON,
+                                              stability=False, tol=TOL, workers=w))
+    while len(long_kept) < (LONG_PAIRS if rep > 1 else 1) and kept_skipped < 2 * LONG_PAIRS:
+        idle("a pair of the long sweep on one core and on the kept pool")
+        first_one = (len(long_kept) + kept_skipped) % 2 == 0
+        a = long_sweep(1) if first_one else long_sweep(pool)
+        b = long_sweep(pool) if first_one else long_sweep(1)
+        (r1, r2) = (a, b) if first_one else (b, a)
+        if max(r1[1], r2[1]) > 0.10:
+            kept_skipped += 1
+            continue
+        long_kept.append(r1[0] / r2[0])
+        say(f"long sweep ({LONG} points): one core {LONG / r1[0]:.0f}, kept LocalPool of 2 {LONG / r2[0]:.0f} "
+            f"points/s, ratio {long_kept[-1]:.2f}")
     # --- the headline: adjacent pairs, alternating which runs first
     adjacent, adjacent_one, adjacent_bvp, skipped = [], [], [], 0
     pairs = PAIRS if rep > 1 else 2
@@ -466,6 +486,8 @@ def main() -> None:
          f"| {fmt_range(solves, '{:.2f}')} |",
          f"| a sweep 10× longer ({LONG} points, α 0.1 … 10), 2 workers / 1 (pairwise) "
          f"| {fmt_range(long_ratio, '{:.2f}')} |",
+         f"| the same long sweep, the kept LocalPool of 2 / one core, {len(long_kept)} adjacent pairs "
+         f"(alternating order; target ≥ 1.8) | **{fmt_range(long_kept, '{:.2f}')}** |",
          f"| Dask LocalCluster, 2 workers × 1 thread, points/s | {fmt_range(dask_r)} |",
          f"| local pool of 2, same runs, points/s | {fmt_range(local_r)} |",
          f"| Dask / local pool (pairwise; target ≥ 0.85) | {fmt_range(ratio_dask, '{:.2f}')} |",
@@ -493,7 +515,8 @@ def main() -> None:
     Path(args.out).with_suffix(".json").write_text(json.dumps(
         {"machine": info, "adjacent_ratio": adjacent, "adjacent_one": adjacent_one, "adjacent_bvp": adjacent_bvp,
          "one": one, "single": single, "two": two, "point_slowdown": slowdown,
-         "control_scaling": control, "solves_scaling": solves, "long_ratio": long_ratio, "bvp": bvp,
+         "control_scaling": control, "solves_scaling": solves, "long_ratio": long_ratio,
+         "long_kept": long_kept, "bvp": bvp,
          "one_stability": one_stab,
          "dask": dask_r,
          "local": local_r, "kept_pool": kept, "kept_pool_dask_runs": kept_r,
