@@ -13,7 +13,8 @@ from .batch import solve_many
 from .discrete.energy import DiscreteEnergy, discrete_energy
 from .nlp.status import STATUSES
 from .problems.compare import Comparison, compare
-from .problems.registry import Problem, problem, problem_names
+from .problems.files import problem_names
+from .problems.registry import Problem, problem
 from .result import Reaction, Result, Stability, Stats, Verdict
 from .scene import Clamp, Cylinder, Free, Pin, Plane, PointLoad, PointSupport, Ring, Rod, Scene, Sphere, UniformLoad
 from .solve import solve

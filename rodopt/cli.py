@@ -126,7 +126,8 @@ def result_record(res, cmp=None) -> dict:
 
 
 def cmd_list(args) -> int:
-    from rodopt.problems.registry import load_problem, problem_files, user_problem_dir
+    from rodopt.problems.files import problem_files, user_problem_dir
+    from rodopt.problems.registry import load_problem
     user = user_problem_dir()
     rows, broken_builtin = [], False
     for name, path in problem_files().items():

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from rodopt.cli import main
-from rodopt.problems import registry
+from rodopt.problems import files, reference
 from rodopt.problems.convergence import convergence_table
 from rodopt.problems.registry import load_problem
 
@@ -201,7 +201,7 @@ def test_not_a_reference_function(capsys, tmp_path, function, args):
 
 def test_reference_functions_are_the_documented_ones():
     readme = (PROBLEMS / "README.md").read_text()
-    names = registry.reference_functions()
+    names = reference.reference_functions()
     assert {"cantilever_tip_load", "euler_pinned", "michell_ring"} <= set(names)
     assert not {"complete_k", "euler_critical_load", "ClampedEnd", "solve_planar_bvp"} & set(names)
     for n in names:
@@ -229,11 +229,11 @@ def test_reference_that_cannot_be_computed(capsys, monkeypatch):
         raise RuntimeError("solve_bvp did not converge (status 1)")
 
     monkeypatch.setattr(references, "heavy_cantilever", failing)
-    registry._reference.cache_clear()
+    reference.evaluate_reference.cache_clear()
     try:
         code, out, err = run(capsys, "solve", "heavy-cantilever", "--N", 10, "--set", "w=12.5")
     finally:
-        registry._reference.cache_clear()
+        reference.evaluate_reference.cache_clear()
     assert code == 2 and out == ""
     assert "heavy-cantilever.toml: reference: heavy_cantilever(" in err and "solve_bvp" in err
 
@@ -290,7 +290,7 @@ def test_reference_at_other_end_positions_is_a_warning(capsys, tmp_path):
 
 
 def test_builtin_problems_match_their_references():
-    for name in registry.problem_names():
+    for name in files.problem_names():
         prob = load_problem(name)
         assert prob.reference_warnings() == [], name
 
@@ -321,7 +321,7 @@ def test_list_with_a_broken_builtin_file_exits_2(capsys, tmp_path, monkeypatch):
     write(tmp_path, 'description = "fine"\n', "fine.toml")
     write(tmp_path, "description = \n", "broken.toml")
     monkeypatch.delenv("RODOPT_PROBLEMS", raising=False)
-    monkeypatch.setattr(registry, "problem_dirs", lambda: [tmp_path])
+    monkeypatch.setattr(files, "problem_dirs", lambda: [tmp_path])
     code, out, err = run(capsys, "list")
     assert code == 2 and "fine" in out and "rodopt: error: problem 'broken'" in err
 

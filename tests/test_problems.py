@@ -13,7 +13,8 @@ import pytest
 
 import rodopt as R
 from rodopt.problems.convergence import convergence_table
-from rodopt.problems.registry import load_problem, problem_names
+from rodopt.problems.files import problem_names
+from rodopt.problems.registry import load_problem
 
 ROUNDOFF = 1e-10
 

@@ -21,43 +21,39 @@ File format (every key; see ``problems/README.md`` for units and an example)::
     [reference.args]                    # its keyword arguments
     [solve]                             # N, initial = "default" | "reference", options
     [regression]                        # Ns, order, order_tol, caps for the tests
+
+Here: ``load_problem`` (a file and its parameters to a ``Problem``) and ``Problem``.  Where
+files are and how one is read: ``rodopt.problems.files``; the tables as scene objects:
+``rodopt.problems.tables``; the ``[reference]``: ``rodopt.problems.reference``.
 """
 from __future__ import annotations
 
 import functools
-import inspect
 import math
-import os
 import sys
-import typing
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MAX_EDGES, MODELS, classify, support_kind
 from rodopt.scene import (
     Clamp,
-    Cylinder,
     Free,
     Pin,
-    Plane,
-    PointLoad,
-    PointSupport,
     Ring,
     Rod,
     Scene,
-    Sphere,
-    UniformLoad,
 )
 from rodopt.solve import SEEK_MODES
 from rodopt.validate import choice
 
-from . import _expr
 from .compare import Comparison, compare
+from .files import locate, read_text
+from .reference import STIFFNESS_RTOL, evaluate_reference, read_reference, solution_types
+from .tables import Evaluator, array_of_tables, load_entry, obstacle_entry, pair, point_support_entry, support_entry
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -68,15 +64,6 @@ TOP_KEYS = {"description", "notes", "parameters", "derived", "rod", "start", "en
             "reference", "solve", "regression", "supports", "obstacles"}
 ROD_KEYS = {"length", "bending", "twisting", "radius", "youngs_modulus", "poisson_ratio",
             "natural_curvature", "natural_twist"}
-#: [[loads]]: type = "uniform" (default) or "point"
-LOAD_KEYS = {"uniform": {"type", "force_per_length"}, "point": {"type", "at", "force"}}
-SUPPORT_POINT_KEYS = {"at", "position", "slide"}
-OBSTACLE_KEYS = {"plane": {"type", "point", "normal"},
-                 "cylinder": {"type", "point", "axis", "radius", "inside"},
-                 "sphere": {"type", "center", "radius", "inside"}}
-SUPPORT_KEYS = {"clamp": {"type", "position", "tangent", "normal", "turns", "slide", "force", "form", "torque"},
-                "pin": {"type", "position", "slide", "force"},
-                "free": {"type", "force", "moment", "moment_kind", "arm"}}
 RING_KEYS = {"turns", "position", "tangent", "normal"}
 SOLVE_KEYS = {"N", "initial", "length_mode", "variant", "clamp", "model", "tol", "max_iter", "seek", "prefer"}
 REGRESSION_KEYS = {"Ns", "order", "order_tol", "shape_cap", "energy_cap", "tip_cap",
@@ -85,312 +72,9 @@ STRING_KEYS = {"type", "form"}
 #: the allowed values of the string options of ``[solve]`` (defined by the solver)
 SOLVE_CHOICES = {"length_mode": LENGTH_MODES, "variant": VARIANTS, "clamp": CLAMP_FORMS,
                  "model": MODELS, "initial": ("default", "reference"), "seek": SEEK_MODES}
-#: relative tolerance of the reference's L, B, C against the rod's (load time)
-STIFFNESS_RTOL = 1e-9
 #: a reference whose end positions (tangents) differ from the scene's by more than this
 #: times L (in norm) draws a warning (``Problem.reference_warnings``)
 GEOMETRY_TOL = 1e-6
-
-
-def user_problem_dir() -> Optional[Path]:
-    """The folder named by ``$RODOPT_PROBLEMS`` (None if unset or not a folder)."""
-    d = os.environ.get("RODOPT_PROBLEMS")
-    return Path(d) if d and Path(d).is_dir() else None
-
-
-def problem_dirs() -> list[Path]:
-    """Where named problems are looked up: ``$RODOPT_PROBLEMS``, the repository's
-    ``problems/``, and the copy installed with the package."""
-    dirs = []
-    if os.environ.get("RODOPT_PROBLEMS"):
-        dirs.append(Path(os.environ["RODOPT_PROBLEMS"]))
-    package = Path(__file__).resolve().parent.parent  # rodopt/
-    dirs.append(package.parent / "problems")  # a source checkout
-    dirs.append(package / "_problems")        # installed (pyproject maps problems/ there)
-    return [d for d in dirs if d.is_dir()]
-
-
-def problem_names() -> list[str]:
-    """Names of the built-in problems (file stems of ``problems/*.toml``)."""
-    return list(problem_files())
-
-
-def problem_files() -> dict[str, Path]:
-    """``name -> file`` of the listed problems, the file a name resolves to (first match in
-    ``problem_dirs()`` order)."""
-    files: dict[str, Path] = {}
-    for d in problem_dirs():
-        for p in sorted(d.glob("*.toml")):
-            if not p.stem.startswith("_"):
-                files.setdefault(p.stem, p)
-    return dict(sorted(files.items()))
-
-
-def _locate(name: str) -> Path:
-    try:
-        p = Path(name)
-        if p.suffix == ".toml" or p.exists():
-            if not p.is_file():
-                raise ValueError(f"problem file {name!r} does not exist")
-            return p
-        for d in problem_dirs():
-            f = d / f"{name}.toml"
-            if f.is_file():
-                return f
-    except OSError as exc:  # e.g. a name longer than the file system allows
-        raise ValueError(f"problem {name[:60]!r}{'...' if len(name) > 60 else ''}: "
-                         f"cannot look it up: {exc.strerror or exc}") from None
-    raise ValueError(f"unknown problem {name!r}; known: {', '.join(problem_names())} "
-                     "(or give a path to a .toml file)")
-
-
-def _read(path: Path) -> str:
-    """The text of a problem file; ``ValueError`` naming it if unreadable or not UTF-8."""
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{path.name}: cannot read the file: {exc.strerror or exc}") from None
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise ValueError(f"{path.name}: not valid UTF-8 text (line {line}, byte {exc.start}: "
-                         f"{exc.reason}); TOML files must be UTF-8") from None
-
-
-class _Eval:
-    """Evaluates values of one file against its parameters, naming file and key."""
-
-    def __init__(self, path: Path, params: dict[str, float]) -> None:
-        self.path, self.params = path, params
-
-    def where(self, key: str) -> str:
-        return f"{self.path.name}: {key}"
-
-    def scalar(self, key: str, v) -> float:
-        if isinstance(v, bool):
-            raise ValueError(f"{self.where(key)}: expected a number or an expression, got {v!r}")
-        if isinstance(v, (int, float)):
-            return float(v)
-        if isinstance(v, str):
-            return _expr.evaluate(v, self.params, self.where(key))
-        raise ValueError(f"{self.where(key)}: expected a number or an expression string, "
-                         f"got {type(v).__name__}")
-
-    def vector(self, key: str, v) -> tuple:
-        if not isinstance(v, list):
-            raise ValueError(f"{self.where(key)}: expected a list of 2 or 3 numbers, got {v!r}")
-        return tuple(self.scalar(f"{key}[{i}]", x) for i, x in enumerate(v))
-
-    def table(self, key: str, t, allowed: set) -> dict:
-        if not isinstance(t, dict):
-            raise ValueError(f"{self.where(key)}: expected a table, got {type(t).__name__}")
-        bad = sorted(set(t) - allowed)
-        if bad:
-            raise ValueError(f"{self.where(key)}: unknown key {bad[0]!r} "
-                             f"(expected one of: {', '.join(sorted(allowed))})")
-        return t
-
-
-def _support(ev: _Eval, key: str, t) -> Any:
-    if not isinstance(t, dict) or "type" not in t:
-        raise ValueError(f"{ev.where(key)}: expected a table with type = 'clamp' | 'pin' | 'free'")
-    kind = t["type"]
-    if not isinstance(kind, str) or kind not in SUPPORT_KEYS:
-        raise ValueError(f"{ev.where(key + '.type')}: expected 'clamp', 'pin' or 'free', got {kind!r}")
-    ev.table(key, t, SUPPORT_KEYS[kind])
-    kw = {}
-    for k, v in t.items():
-        if k == "type":
-            continue
-        if k == "form":
-            if not isinstance(v, str):
-                raise ValueError(f"{ev.where(key + '.form')}: expected 'node' or 'edge', got {v!r}")
-            kw[k] = v
-        elif k == "moment_kind":
-            if not isinstance(v, str):
-                raise ValueError(f"{ev.where(key + '.moment_kind')}: expected 'semi-tangential', got {v!r}")
-            kw[k] = v
-        elif k == "moment" and isinstance(v, list):  # a semi-tangential moment (mx, my, mz)
-            kw[k] = ev.vector(f"{key}.{k}", v)
-        elif k in ("turns", "moment", "torque"):
-            kw[k] = ev.scalar(f"{key}.{k}", v)
-        else:
-            kw[k] = ev.vector(f"{key}.{k}", v)
-    cls = {"clamp": Clamp, "pin": Pin, "free": Free}[kind]
-    try:
-        return cls(**kw)
-    except ValueError as exc:
-        raise ValueError(f"{ev.where(key)}: {exc}") from None
-
-
-def _pair(ev: _Eval, key: str, v: list) -> tuple:
-    if len(v) != 2:
-        raise ValueError(f"{ev.where(key)}: expected a pair of numbers, got {v!r}")
-    return tuple(ev.scalar(f"{key}[{i}]", x) for i, x in enumerate(v))
-
-
-def _array(path, data: dict, key: str) -> list:
-    t = data.get(key, [])
-    if not isinstance(t, list):
-        raise ValueError(f"{path.name}: {key}: expected an array of tables [[{key}]]")
-    return t
-
-
-def _load(ev: _Eval, key: str, t) -> Any:
-    """A ``[[loads]]`` entry: ``type = "uniform"`` (default, force_per_length) or
-    ``"point"`` (at, force)."""
-    if not isinstance(t, dict):
-        raise ValueError(f"{ev.where(key)}: expected a table")
-    kind = t.get("type", "uniform")
-    if not isinstance(kind, str) or kind not in LOAD_KEYS:
-        raise ValueError(f"{ev.where(key + '.type')}: expected 'uniform' or 'point', got {kind!r}")
-    ev.table(key, t, LOAD_KEYS[kind])
-    try:
-        if kind == "uniform":
-            return UniformLoad(ev.vector(f"{key}.force_per_length", t.get("force_per_length", [0, 0, 0])))
-        return PointLoad(at=ev.scalar(f"{key}.at", t.get("at", 0.0)),
-                         force=ev.vector(f"{key}.force", t.get("force", [0, 0, 0])))
-    except ValueError as exc:
-        raise ValueError(f"{ev.where(key)}: {exc}") from None
-
-
-def _point_support(ev: _Eval, key: str, t) -> PointSupport:
-    ev.table(key, t, SUPPORT_POINT_KEYS)
-    try:
-        return PointSupport(at=ev.scalar(f"{key}.at", t.get("at", 0.0)),
-                            position=ev.vector(f"{key}.position", t.get("position", [0, 0, 0])),
-                            slide=ev.vector(f"{key}.slide", t["slide"]) if "slide" in t else None)
-    except ValueError as exc:
-        raise ValueError(f"{ev.where(key)}: {exc}") from None
-
-
-def _obstacle(ev: _Eval, key: str, t) -> Any:
-    """An ``[[obstacles]]`` entry: type = "plane" | "cylinder" | "sphere"."""
-    if not isinstance(t, dict) or not isinstance(t.get("type"), str) or t["type"] not in OBSTACLE_KEYS:
-        raise ValueError(f"{ev.where(key + '.type')}: expected 'plane', 'cylinder' or 'sphere'")
-    kind = t["type"]
-    ev.table(key, t, OBSTACLE_KEYS[kind])
-    kw = {}
-    for k, v in t.items():
-        if k == "type":
-            continue
-        if k == "inside":
-            if not isinstance(v, bool):
-                raise ValueError(f"{ev.where(key + '.inside')}: expected true or false, got {v!r}")
-            kw[k] = v
-        elif k == "radius":
-            kw[k] = ev.scalar(f"{key}.radius", v)
-        else:
-            kw[k] = ev.vector(f"{key}.{k}", v)
-    try:
-        return {"plane": Plane, "cylinder": Cylinder, "sphere": Sphere}[kind](**kw)
-    except ValueError as exc:
-        raise ValueError(f"{ev.where(key)}: {exc}") from None
-
-
-def _solution_types() -> tuple:
-    from rodopt.references import PlanarSolution, SpatialSolution
-    return PlanarSolution, SpatialSolution
-
-
-@functools.lru_cache(maxsize=None)
-def _reference_signature(function: str) -> Optional[dict]:
-    """``{argument: (is_number, default or Parameter.empty)}`` of a reference function: a function of
-    ``rodopt.references.__all__`` returning a continuum solution whose required arguments
-    are all numbers (None for any other name)."""
-    from rodopt import references
-    if function not in getattr(references, "__all__", ()):
-        return None
-    fn = getattr(references, function)
-    if not inspect.isfunction(fn):
-        return None
-    try:
-        hints = typing.get_type_hints(fn)
-    except Exception:  # an annotation that does not resolve: not one of ours
-        return None
-    ret = hints.get("return")
-    if not (isinstance(ret, type) and issubclass(ret, _solution_types())):
-        return None
-    out = {}
-    for p in inspect.signature(fn).parameters.values():
-        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-            return None
-        number = _accepts_number(hints.get(p.name))
-        if p.default is p.empty and not number:
-            return None  # needs e.g. a support object: cannot be given in a file
-        out[p.name] = (number, p.default)
-    return out
-
-
-def _accepts_number(hint) -> bool:
-    """Whether an annotation admits a plain number (``float``, ``int``, or a union with
-    one of them, e.g. ``float | None`` or ``float | Callable``) or a vector of numbers
-    (``numpy.typing.ArrayLike``: a list in the file, e.g. end_moment_helix's couple)."""
-    if hint in (float, int) or hint == ArrayLike:
-        return True
-    return any(a in (float, int) for a in typing.get_args(hint))
-
-
-def reference_functions() -> tuple:
-    """The names a ``[reference] function`` may take: functions of
-    ``rodopt.references`` that return a continuum solution and take numbers only."""
-    from rodopt import references
-    return tuple(n for n in references.__all__ if _reference_signature(n) is not None)
-
-
-@functools.lru_cache(maxsize=64)
-def _reference(function: str, args: tuple):
-    from rodopt import references
-    if _reference_signature(function) is None:
-        raise ValueError(f"unknown reference function {function!r}; known: "
-                         f"{', '.join(reference_functions())}")
-    return getattr(references, function)(**dict(args))
-
-
-def _read_reference(ev: _Eval, rod: Rod, data) -> tuple:
-    """``(function, ((arg, value), ...))`` of a ``[reference]`` table, checked against the
-    function's signature and the rod's L, B and C."""
-    rt = ev.table("reference", data, {"function", "args"})
-    fn = rt.get("function")
-    known = ", ".join(reference_functions())
-    if not isinstance(fn, str):
-        raise ValueError(f"{ev.where('reference.function')}: expected the name of a reference "
-                         f"function, one of: {known}")
-    sig = _reference_signature(fn)
-    if sig is None:
-        raise ValueError(f"{ev.where('reference.function')}: {fn!r} is not a reference function "
-                         f"(expected one of: {known})")
-    args_t = rt.get("args", {})
-    if not isinstance(args_t, dict):
-        raise ValueError(f"{ev.where('reference.args')}: expected a table")
-    numeric = [k for k, (number, _) in sig.items() if number]
-    for k in args_t:
-        if k not in sig:
-            raise ValueError(f"{ev.where(f'reference.args.{k}')}: {fn} has no argument {k!r} "
-                             f"(its arguments: {', '.join(numeric)})")
-        if not sig[k][0]:
-            raise ValueError(f"{ev.where(f'reference.args.{k}')}: {fn}'s argument {k!r} is not "
-                             "a number and cannot be given in a problem file")
-    missing = [k for k, (_, default) in sig.items() if default is inspect.Parameter.empty and k not in args_t]
-    if missing:
-        raise ValueError(f"{ev.where('reference.args')}: {fn} needs {', '.join(map(repr, missing))} "
-                         f"(its arguments: {', '.join(numeric)})")
-    # a list is a vector argument (e.g. end_moment_helix's couple M), kept as a tuple
-    args = {k: ev.vector(f"reference.args.{k}", v) if isinstance(v, list) else ev.scalar(f"reference.args.{k}", v)
-            for k, v in args_t.items()}
-    # the reference's rod must be the scene's: cheap to check before anything is computed
-    for k, attr, what in (("L", "length", "rod length"), ("B", "bending", "bending stiffness"),
-                          ("C", "twisting", "twist stiffness")):
-        if k not in sig:
-            continue
-        value = args.get(k, sig[k][1])
-        ours = getattr(rod, attr)
-        if isinstance(value, (int, float)) and not math.isclose(value, ours, rel_tol=STIFFNESS_RTOL):
-            given = f"reference.args.{k} = {value:g}" if k in args else f"{fn}'s default {k} = {value:g}"
-            raise ValueError(f"{ev.where('reference')}: {given} differs from the {what} rod.{attr} = "
-                             f"{ours:g}; the reference must describe the same rod")
-    return fn, tuple(sorted(args.items()))
 
 
 def _vec(v, scale: float) -> str:
@@ -451,10 +135,10 @@ class Problem:
         fn, args = self._reference_spec
         call = f"{fn}({', '.join(f'{k}={_arg_text(v)}' for k, v in args)})"
         try:
-            ref = _reference(fn, args)
+            ref = evaluate_reference(fn, args)
         except (TypeError, ValueError, ArithmeticError, RuntimeError) as exc:
             raise ValueError(f"{self.path.name}: reference: {call} cannot be computed: {exc}") from None
-        if not isinstance(ref, _solution_types()):
+        if not isinstance(ref, solution_types()):
             raise ValueError(f"{self.path.name}: reference: {call} is not a continuum solution")
         self._check_reference(ref, fn)
         return ref
@@ -469,7 +153,7 @@ class Problem:
     def _check_reference(self, ref, fn: str) -> None:
         """The decidable mismatches between the reference and the scene: the kinds of the
         ends (a planar reference knows them all; a spatial one its clamps) and the length."""
-        PlanarSolution, _ = _solution_types()
+        PlanarSolution, _ = solution_types()
         where = f"{self.path.name}: reference: {fn}"
         L = self.scene.rod.length
         if not math.isclose(ref.L, L, rel_tol=STIFFNESS_RTOL):
@@ -504,7 +188,7 @@ class Problem:
         ref = self.reference
         if ref is None or isinstance(self.scene, Ring):
             return []
-        PlanarSolution, _ = _solution_types()
+        PlanarSolution, _ = solution_types()
         fn = self._reference_spec[0]
         L, out = self.scene.rod.length, []
         if isinstance(ref, PlanarSolution):
@@ -584,7 +268,7 @@ class Problem:
         factory returns).
         """
         from rodopt.analysis import sweep as engine
-        names = [k for k in tomllib.loads(_read(self.path)).get("parameters", {})]
+        names = [k for k in tomllib.loads(read_text(self.path)).get("parameters", {})]
         axes = {k: options.pop(k) for k in list(options) if k in names}
         if grid is None:
             if not axes:
@@ -610,9 +294,9 @@ def load_problem(name: str, **overrides) -> Problem:
         Naming the file and the key, for unknown keys, wrong types, bad expressions,
         unknown parameters in overrides, or an invalid scene.
     """
-    path = _locate(name)
+    path = locate(name)
     try:
-        data = tomllib.loads(_read(path))
+        data = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path.name}: not valid TOML: {exc}") from None
     bad = sorted(set(data) - TOP_KEYS)
@@ -651,13 +335,13 @@ def load_problem(name: str, **overrides) -> Problem:
     for k, v in derived_t.items():
         if k in params:
             raise ValueError(f"{path.name}: derived.{k}: shadows a parameter of the same name")
-        params[k] = _Eval(path, params).scalar(f"derived.{k}", v)
+        params[k] = Evaluator(path, params).scalar(f"derived.{k}", v)
         if not math.isfinite(params[k]):
             raise ValueError(f"{path.name}: derived.{k}: expected a finite number, got {v!r}")
-    ev = _Eval(path, params)
+    ev = Evaluator(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
     # bending may be a pair [B2, B3] and natural_curvature is one [κ̂2, κ̂3]; all else numbers
-    rod_kw = {k: (_pair(ev, f"rod.{k}", v) if k in ("bending", "natural_curvature") and isinstance(v, list)
+    rod_kw = {k: (pair(ev, f"rod.{k}", v) if k in ("bending", "natural_curvature") and isinstance(v, list)
                   else ev.scalar(f"rod.{k}", v)) for k, v in rod_t.items()}
     try:
         if "youngs_modulus" in rod_kw:
@@ -679,22 +363,23 @@ def load_problem(name: str, **overrides) -> Problem:
         rt = ev.table("ring", data["ring"], RING_KEYS)
         kw = {k: (ev.scalar(f"ring.{k}", v) if k == "turns" else ev.vector(f"ring.{k}", v))
               for k, v in rt.items()}
-        kw["loads"] = tuple(_load(ev, f"loads[{i}]", t) for i, t in enumerate(_array(path, data, "loads")))
+        kw["loads"] = tuple(load_entry(ev, f"loads[{i}]", t)
+                            for i, t in enumerate(array_of_tables(path, data, "loads")))
         try:
             scene = Ring(rod, **kw)
         except ValueError as exc:
             raise ValueError(f"{path.name}: ring: {exc}") from None
     else:
-        start = _support(ev, "start", data.get("start", {"type": "clamp"}))
-        end = _support(ev, "end", data.get("end", {"type": "free"}))
+        start = support_entry(ev, "start", data.get("start", {"type": "clamp"}))
+        end = support_entry(ev, "end", data.get("end", {"type": "free"}))
         loads_t = data.get("loads", [])
         if not isinstance(loads_t, list):
             raise ValueError(f"{path.name}: loads: expected an array of tables [[loads]]")
-        loads = [_load(ev, f"loads[{i}]", t) for i, t in enumerate(loads_t)]
-        supports = [_point_support(ev, f"supports[{i}]", t)
-                    for i, t in enumerate(_array(path, data, "supports"))]
-        obstacles = [_obstacle(ev, f"obstacles[{i}]", t)
-                     for i, t in enumerate(_array(path, data, "obstacles"))]
+        loads = [load_entry(ev, f"loads[{i}]", t) for i, t in enumerate(loads_t)]
+        supports = [point_support_entry(ev, f"supports[{i}]", t)
+                    for i, t in enumerate(array_of_tables(path, data, "supports"))]
+        obstacles = [obstacle_entry(ev, f"obstacles[{i}]", t)
+                     for i, t in enumerate(array_of_tables(path, data, "obstacles"))]
         try:
             scene = Scene(rod, start, end, tuple(loads), tuple(supports), tuple(obstacles))
         except ValueError as exc:
@@ -705,7 +390,7 @@ def load_problem(name: str, **overrides) -> Problem:
             keys = [k for k, s in (("start", start), ("end", end))
                     if isinstance(s, Free) and (s.planar_moment != 0.0 or s.moment_kind is not None)]
             raise ValueError(f"{path.name}: {keys[0] + '.moment: ' if keys else ''}{exc}") from None
-    ref_spec = _read_reference(ev, rod, data["reference"]) if "reference" in data else None
+    ref_spec = read_reference(ev, rod, data["reference"]) if "reference" in data else None
     solve_t = ev.table("solve", data.get("solve", {}), SOLVE_KEYS)
     opts = {}
     for k, v in solve_t.items():

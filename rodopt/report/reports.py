@@ -18,7 +18,8 @@ from rodopt.analysis.arclength import arclength_continuation
 from rodopt.analysis.continuation import continuation, critical_point
 from rodopt.atomic import atomic_write_text
 from rodopt.problems.convergence import convergence_table, fitted_order
-from rodopt.problems.registry import load_problem, problem_names
+from rodopt.problems.files import problem_names
+from rodopt.problems.registry import load_problem
 from rodopt.scene import Clamp, Free, Pin, Ring, Rod, Scene
 
 CONVERGENCE_NS = (25, 50, 100, 200, 400)

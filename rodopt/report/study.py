@@ -254,7 +254,8 @@ def problems_study(quick: bool = False) -> list[dict]:
     """Per named problem and variant: build, solve, iterations and errors over N, and
     the fitted orders."""
     from rodopt.problems.convergence import fitted_order
-    from rodopt.problems.registry import load_problem, problem_names
+    from rodopt.problems.files import problem_names
+    from rodopt.problems.registry import load_problem
     out = []
     for name in problem_names():
         prob = load_problem(name)
