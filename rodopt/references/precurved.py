@@ -19,8 +19,9 @@ from scipy.integrate import solve_ivp
 
 from ._continuation import follow
 from ._extended import ExtendedPlanarSolution, extended_fields
+from ._general_bvp import natural_curvature_of
 from ._results import Array, check_finite, check_nonnegative, check_positive, frozen, make_reactions
-from .bvp import ClampedEnd, FreeEnd, natural_curvature_of, shoot_planar, solve_planar_bvp
+from .bvp import ClampedEnd, FreeEnd, shoot_planar, solve_planar_bvp
 
 __all__ = ["PrecurvedCantilever", "PrecurvedEndMoment", "precurved_cantilever", "precurved_end_moment"]
 
