@@ -240,6 +240,8 @@ def task_overhead(df, wall: float, workers: int) -> float:
 
 
 def fmt_range(xs, f="{:.0f}") -> str:
+    if not xs:  # every repeat of it ran on a busy machine
+        return "not measured (machine busy)"
     return f"{f.format(statistics.median(xs))} ({f.format(min(xs))}–{f.format(max(xs))})"
 
 

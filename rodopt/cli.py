@@ -440,8 +440,8 @@ def cmd_sweep(args) -> int:
         print(f"  wrote      {', '.join(written)} (checkpoints in {args.out}.parts/)")
     if not attrs["complete"]:
         why = attrs.get("stopped") or "interrupted"
-        print(f"rodopt: {why}: {len(table)} of {attrs['points']} points kept in {args.out}; "
-              "run the same command again to resume", file=sys.stderr)
+        print(f"rodopt: {'interrupted' if why == 'interrupted' else 'stopped: ' + why}: {len(table)} of "
+              f"{attrs['points']} points kept in {args.out}; run the same command again to resume", file=sys.stderr)
         return 130 if why == "interrupted" else 1  # stopped (a cluster left without workers): not done
     return 0 if ok == len(table) else 1
 

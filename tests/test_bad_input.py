@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from rodopt.cli import main
-from rodopt.problems import files, reference
+from rodopt.problems import files, reference_table
 from rodopt.problems.convergence import convergence_table
 from rodopt.problems.registry import load_problem
 
@@ -201,7 +201,7 @@ def test_not_a_reference_function(capsys, tmp_path, function, args):
 
 def test_reference_functions_are_the_documented_ones():
     readme = (PROBLEMS / "README.md").read_text()
-    names = reference.reference_functions()
+    names = reference_table.reference_functions()
     assert {"cantilever_tip_load", "euler_pinned", "michell_ring"} <= set(names)
     assert not {"complete_k", "euler_critical_load", "ClampedEnd", "solve_planar_bvp"} & set(names)
     for n in names:
@@ -229,11 +229,11 @@ def test_reference_that_cannot_be_computed(capsys, monkeypatch):
         raise RuntimeError("solve_bvp did not converge (status 1)")
 
     monkeypatch.setattr(references, "heavy_cantilever", failing)
-    reference.evaluate_reference.cache_clear()
+    reference_table.evaluate_reference.cache_clear()
     try:
         code, out, err = run(capsys, "solve", "heavy-cantilever", "--N", 10, "--set", "w=12.5")
     finally:
-        reference.evaluate_reference.cache_clear()
+        reference_table.evaluate_reference.cache_clear()
     assert code == 2 and out == ""
     assert "heavy-cantilever.toml: reference: heavy_cantilever(" in err and "solve_bvp" in err
 

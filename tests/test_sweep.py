@@ -566,7 +566,7 @@ def test_a_dask_sweep_whose_workers_all_leave_stops_incomplete_and_resumes(tmp_p
                           stability=False, progress=leave)
         assert client.status == "running"  # the user's Client is left open
     assert not df.attrs["complete"] and "no worker for 1 s" in df.attrs["message"]
-    assert "no worker for 1 s" in df.attrs["stopped"] and "same out= to resume" in df.attrs["stopped"]
+    assert "no worker for 1 s" in df.attrs["stopped"] and "same out= to resume" in df.attrs["message"]
     assert 2 <= len(df) < 24 and df["point"].is_unique and df["success"].all()
     rest = rodopt.sweep(cantilever, {"alpha": alphas}, 20, out=out, workers=1, stability=False)
     assert rest.attrs["complete"] and sorted(rest["point"]) == list(range(24)) and rest["success"].all()
@@ -574,32 +574,32 @@ def test_a_dask_sweep_whose_workers_all_leave_stops_incomplete_and_resumes(tmp_p
     assert sorted(pd.read_parquet(out)["point"]) == list(range(24))
 
 
-def test_the_workerless_count_starts_again_after_chunks_finished():
-    """The check counts only an unbroken stretch of polls without a worker: polls more
-    than two apart mean chunks finished in between (the cluster had workers), so an
-    earlier gap does not shorten a later one."""
+def test_the_workerless_count_starts_again_when_a_chunk_finishes():
+    """The check counts only an unbroken stretch without a worker: a chunk that finishes
+    (``progressed``) starts it again, so an earlier gap does not shorten a later one, and a
+    stretch of ``WORKERLESS_SECONDS`` stops the sweep."""
     from rodopt.analysis import executors
     alive, now = [False], [0.0]
 
     class Client:
         def nthreads(self):
             return {"w": 1} if alive[0] else {}
-    check = executors._workerless(Client(), "tcp://x:1", clock=lambda: now[0])
-    wait = executors.WORKERLESS_SECONDS
-    for t in (0.0, 1.0, 2.0):  # a gap of 2 s ...
-        now[0] = t
+    check = executors.Workerless(Client(), "tcp://x:1", clock=lambda: now[0])
+    wait, poll = executors.WORKERLESS_SECONDS, executors.POLL_SECONDS
+    while now[0] < wait - 10.0:  # 50 s without a worker ...
         assert check() is None
-    now[0] = 2.0 + wait  # ... then chunks finished for a long time without a poll, then a blip
-    assert check() is None
+        now[0] += poll
+    now[0] += 0.3
+    check.progressed()  # ... then a chunk finishes (its worker came back for it) ...
     t0 = now[0]
-    while now[0] < t0 + wait - executors.POLL_SECONDS:  # an unbroken gap, one poll a second
-        now[0] += executors.POLL_SECONDS
-        assert check() is None
-    now[0] = t0 + wait
+    while now[0] < t0 + wait:  # ... and the next stretch counts from the first poll after it
+        now[0] += poll
+        assert check() is None, now[0] - t0
+    now[0] = t0 + poll + wait
     assert "no worker for" in check()
-    alive[0] = True
-    now[0] += executors.POLL_SECONDS
-    assert check() is None
+    alive[0] = True  # a worker: no stop, and the count starts again
+    now[0] += poll
+    assert check() is None and check.since is None
 
 
 def test_a_dask_scheduler_without_workers_is_refused_not_waited_on(monkeypatch):

@@ -161,7 +161,8 @@ class Runner:
         Overhead of a task (``TASK_SECONDS``).
     stall_reason : callable or None
         Called while no chunk finishes (every ``POLL_SECONDS``): why the sweep cannot go
-        on (a message), or None.  None for local runners (a broken pool is replaced).
+        on (a message), or None; its ``progressed()``, if it has one, when a chunk
+        finishes.  None for local runners (a broken pool is replaced).
     """
 
     def __init__(self, kind: str, workers: int, make: Callable[[], cf.Executor],
@@ -317,32 +318,42 @@ def _dask_runner(scheduler) -> Runner:
     threads = sum(client.nthreads().values()) or 1
     return Runner("dask", threads, lambda: client.get_executor(pure=False),
                   close=owned.close if owned is not None else None,
-                  description=f"Dask at {where} ({threads} threads)", stall_reason=_workerless(client, where))
+                  description=f"Dask at {where} ({threads} threads)", stall_reason=Workerless(client, where))
 
 
-def _workerless(client, where: str, clock: Callable[[], float] = time.monotonic) -> Callable[[], Optional[str]]:
+class Workerless:
     """The ``Runner.stall_reason`` check of a Dask cluster: a message once it has had no
     worker for ``WORKERLESS_SECONDS`` (all of them died or left and none came back).  The
-    driver calls it only while no chunk finishes (every ``POLL_SECONDS``): a call longer
-    than two polls after the last one means chunks finished in between, and starts the
-    count again (``clock``: seconds, monotonic)."""
-    since = last = None
+    driver calls it while no chunk finishes (every ``POLL_SECONDS``) and calls
+    ``progressed`` when one does, which starts the count again.
 
-    def check() -> Optional[str]:
-        nonlocal since, last
-        now = clock()
-        if last is None or now - last > 2.0 * POLL_SECONDS:
-            since = None  # chunks finished since the last poll: the cluster had workers
-        last = now
+    Parameters
+    ----------
+    client : distributed.Client
+    where : str
+        The scheduler's address, for the message.
+    clock : callable
+        Seconds, monotonic (a test's fake clock).
+    """
+
+    def __init__(self, client, where: str, clock: Callable[[], float] = time.monotonic) -> None:
+        self.client, self.where, self.clock = client, where, clock
+        self.since: Optional[float] = None  # when the current stretch without workers began
+
+    def progressed(self) -> None:
+        """A chunk finished: the cluster had a worker."""
+        self.since = None
+
+    def __call__(self) -> Optional[str]:
         try:
-            alive = bool(client.nthreads())
+            alive = bool(self.client.nthreads())
         except Exception:  # noqa: BLE001 - the scheduler itself is gone: as no worker
             alive = False
+        now = self.clock()  # after the call: a slow answer is part of the stretch
         if alive:
-            since = None
+            self.since = None
             return None
-        since = now if since is None else since
-        if now - since < WORKERLESS_SECONDS:
+        self.since = now if self.since is None else self.since
+        if now - self.since < WORKERLESS_SECONDS:
             return None
-        return f"the Dask cluster at {where} has had no worker for {WORKERLESS_SECONDS:g} s"
-    return check
+        return f"the Dask cluster at {self.where} has had no worker for {WORKERLESS_SECONDS:g} s"

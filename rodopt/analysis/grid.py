@@ -187,8 +187,10 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     cost (the sweep counts that cost in ``o``).  In this process (``o = 0``) chunks only
     bound what an interrupt loses and how often the checkpoint and the progress move:
     about ``INLINE_CHUNK_SECONDS`` of work each (``t`` the probe's point, solved alone,
-    so a batched sweep's chunks take less), at least ``INLINE_CHUNK_POINTS`` (within
-    ``CHUNK_SECONDS``) and at most ``CHUNK_BOUNDS``' upper bound."""
+    so a batched sweep's chunks take less), but at least ``INLINE_CHUNK_POINTS`` (within
+    ``CHUNK_SECONDS`` of work) and at most ``CHUNK_BOUNDS``' upper bound — except that a
+    chunk always holds ``CHUNK_BATCHES`` batches where the points allow (batches of more
+    than 250 points)."""
     lo, hi = CHUNK_BOUNDS
     t = max(point_seconds, 1e-4)
     share = -(-points // max(1, workers))

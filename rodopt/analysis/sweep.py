@@ -200,7 +200,8 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         start of which converged onto another branch: twist + writhe jumped from the
         neighbour's, the rod passed through itself; ``chunks.SELF_PASSAGE``).
         ``df.attrs``: ``complete`` (False if interrupted or stopped), ``stopped`` (why:
-        ``"interrupted"``, or a Dask cluster without workers; ``""`` if complete), ``message``, ``seconds``,
+        ``"interrupted"``, or the runner's reason, e.g. a Dask cluster without workers;
+        ``""`` if complete), ``message``, ``seconds``,
         ``runner``.  On ``KeyboardInterrupt`` the finished points are returned (and
         written), as ``continuation`` does.
     """
@@ -223,7 +224,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         batch = integer("batch", batch, minimum=1)
     path, fmt = check_out(out) if out is not None else (None, None)
     runner = open_runner(workers, scheduler)  # a pool starts its processes at the first chunk
-    complete, message, clean = False, "", False
+    complete, message, clean, stopped = False, "", False, "interrupted"
     try:
         check_picklable("make_scene", make_scene, runner.kind)
         check_picklable("initial", initial, runner.kind)
@@ -252,6 +253,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
                            solve_options, stability, warm, predictor, initial, g.names, g.scales, batch)
                  for chunk in plan_chunks(g, remaining, size)]
         complete, message = _run(runner, tasks, store, done, len(g.points), progress, retries)
+        stopped = message
         clean = True
     finally:
         if clean and complete:
@@ -264,7 +266,10 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
     counts = Counter(df["status"]) if len(df) else Counter()
     summary = f"{len(df)} of {len(g.points)} points: {ok} converged" + "".join(
         f", {n} {s}" for s, n in sorted(counts.items()) if s != "converged")
-    df.attrs.update(complete=complete, stopped="" if complete else message or "stopped",
+    if not complete and message != "interrupted":  # stopped by the runner: say so, and how to go on
+        message = f"stopped: {message} (the finished chunks are kept" + (
+            "; run the sweep again with the same out= to resume)" if path is not None else ")")
+    df.attrs.update(complete=complete, stopped="" if complete else stopped or "interrupted",
                     message=(message + "; " if message else "") + summary,
                     seconds=time.perf_counter() - t0, runner=runner.description, points=len(g.points))
     if path is not None:
@@ -300,9 +305,10 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
             if not finished:
                 why = runner.stall_reason()
                 if why:
-                    return False, f"stopped: {why} (the finished chunks are kept" + (
-                        "; run the sweep again with the same out= to resume)" if store is not None else ")")
+                    return False, why
                 continue
+            if runner.stall_reason is not None and hasattr(runner.stall_reason, "progressed"):
+                runner.stall_reason.progressed()
             for fut in finished:
                 task, gen = inflight.pop(fut)
                 try:

@@ -23,6 +23,18 @@ class Rows:
         self.gauge: Optional[slice] = None  # a ring's gauge rows (``ring_gauge``)
 
     def add(self, expr, n: int, lb=0.0, ub=0.0) -> None:
+        """Append ``n`` rows.
+
+        Parameters
+        ----------
+        expr : casadi symbol, (n, 1)
+            The rows' values ``g``.
+        n : int
+            Their number.
+        lb, ub : float or list of float
+            Their bounds: one number for all ``n`` rows, or a list of ``n`` (``np.inf``
+            for an inequality's open side).
+        """
         self.g.append(expr)
         self.lb += list(lb) if isinstance(lb, list) else [lb] * n
         self.ub += list(ub) if isinstance(ub, list) else [ub] * n

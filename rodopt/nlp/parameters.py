@@ -69,10 +69,10 @@ def flatten_parameters(p: dict[str, np.ndarray]) -> np.ndarray:
         elif cls is tuple and len(v) == size:
             vals.extend(v)
         else:  # a numpy value, a list, an int: checked like the slice it fills
-            a = np.asarray(v, dtype=float).reshape(-1)
-            if a.size != size:
+            a = np.asarray(v, dtype=float)
+            if a.ndim > 1 or a.size != size:
                 raise ValueError(f"parameter {name!r} has {a.size} numbers, expected {size}")
-            vals.extend(a.tolist())
+            vals.extend(a.reshape(-1).tolist())
     return np.array(vals, dtype=float)
 
 

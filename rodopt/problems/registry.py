@@ -24,7 +24,7 @@ File format (every key; see ``problems/README.md`` for units and an example)::
 
 Here: ``load_problem`` (a file and its parameters to a ``Problem``) and ``Problem``.  Where
 files are and how one is read: ``rodopt.problems.files``; the tables as scene objects:
-``rodopt.problems.tables``; the ``[reference]``: ``rodopt.problems.reference``.
+``rodopt.problems.tables``; the ``[reference]``: ``rodopt.problems.reference_table``.
 """
 from __future__ import annotations
 
@@ -52,8 +52,16 @@ from rodopt.validate import choice
 
 from .compare import Comparison, compare
 from .files import locate, read_text
-from .reference import STIFFNESS_RTOL, evaluate_reference, read_reference, solution_types
-from .tables import Evaluator, array_of_tables, load_entry, obstacle_entry, pair, point_support_entry, support_entry
+from .reference_table import STIFFNESS_RTOL, evaluate_reference, read_reference, solution_types
+from .tables import (
+    Evaluator,
+    array_of_tables,
+    load_entry,
+    number_pair,
+    obstacle_entry,
+    point_support_entry,
+    support_entry,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -341,7 +349,7 @@ def load_problem(name: str, **overrides) -> Problem:
     ev = Evaluator(path, params)
     rod_t = ev.table("rod", data.get("rod", {}), ROD_KEYS)
     # bending may be a pair [B2, B3] and natural_curvature is one [κ̂2, κ̂3]; all else numbers
-    rod_kw = {k: (pair(ev, f"rod.{k}", v) if k in ("bending", "natural_curvature") and isinstance(v, list)
+    rod_kw = {k: (number_pair(ev, f"rod.{k}", v) if k in ("bending", "natural_curvature") and isinstance(v, list)
                   else ev.scalar(f"rod.{k}", v)) for k, v in rod_t.items()}
     try:
         if "youngs_modulus" in rod_kw:

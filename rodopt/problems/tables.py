@@ -28,9 +28,11 @@ class Evaluator:
         self.path, self.params = path, params
 
     def where(self, key: str) -> str:
+        """``"file.toml: key"``, the start of every message about ``key``."""
         return f"{self.path.name}: {key}"
 
     def scalar(self, key: str, v) -> float:
+        """A number, or an expression string in the file's parameters, as a float."""
         if isinstance(v, bool):
             raise ValueError(f"{self.where(key)}: expected a number or an expression, got {v!r}")
         if isinstance(v, (int, float)):
@@ -41,11 +43,13 @@ class Evaluator:
                          f"got {type(v).__name__}")
 
     def vector(self, key: str, v) -> tuple:
+        """A list of numbers or expressions as a tuple of floats."""
         if not isinstance(v, list):
             raise ValueError(f"{self.where(key)}: expected a list of 2 or 3 numbers, got {v!r}")
         return tuple(self.scalar(f"{key}[{i}]", x) for i, x in enumerate(v))
 
     def table(self, key: str, t, allowed: set) -> dict:
+        """``t`` itself, checked to be a table whose keys are all in ``allowed``."""
         if not isinstance(t, dict):
             raise ValueError(f"{self.where(key)}: expected a table, got {type(t).__name__}")
         bad = sorted(set(t) - allowed)
@@ -88,7 +92,7 @@ def support_entry(ev: Evaluator, key: str, t) -> Any:
         raise ValueError(f"{ev.where(key)}: {exc}") from None
 
 
-def pair(ev: Evaluator, key: str, v: list) -> tuple:
+def number_pair(ev: Evaluator, key: str, v: list) -> tuple:
     """Two numbers (e.g. anisotropic bending stiffnesses), evaluated."""
     if len(v) != 2:
         raise ValueError(f"{ev.where(key)}: expected a pair of numbers, got {v!r}")
