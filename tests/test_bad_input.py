@@ -373,7 +373,7 @@ def test_export_does_not_replace_a_read_only_file_even_with_force(capsys, tmp_pa
 # ------------------------------------------------------------------ options and choices
 
 def test_cli_choices_come_from_where_they_are_defined():
-    """No copies of the allowed sets in cli.py: the very tuples of the lower layers."""
+    """No copies of the allowed sets in the CLI: the very tuples of the lower layers."""
     from rodopt import cli
     from rodopt.discrete.energy import VARIANTS
     from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MODELS
@@ -386,7 +386,8 @@ def test_cli_choices_come_from_where_they_are_defined():
         assert actions["variant"].choices is VARIANTS
         assert actions["clamp"].choices is CLAMP_FORMS
         assert actions["model"].choices is MODELS
-    assert cli.EXPORT_FORMATS is export.FORMATS
+    from rodopt.cli import commands
+    assert commands.EXPORT_FORMATS is export.FORMATS
 
 
 def test_model_option(capsys):

@@ -1,0 +1,6 @@
+"""``python -m rodopt.cli``: the command line."""
+import sys
+
+from .parser import main
+
+sys.exit(main())
