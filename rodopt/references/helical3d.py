@@ -31,14 +31,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._results import Array, check_finite, check_positive, frozen, make_reactions
+from ._rotations import rotation_about, rotation_vector
 from .kirchhoff3d import (
     Rod3DSolution,
     SpatialClamp,
     SpatialFreeEnd,
     clamp_record,
     rod_fields,
-    rotation_about,
-    rotation_vector,
     solve_kirchhoff3d,
 )
 

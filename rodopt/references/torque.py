@@ -41,7 +41,8 @@ import mpmath
 import numpy as np
 
 from ._results import check_finite, check_positive, frozen, make_reactions
-from .kirchhoff3d import Rod3DSolution, clamp_record, rotation_about
+from ._rotations import rotation_about
+from .kirchhoff3d import Rod3DSolution, clamp_record
 
 __all__ = ["TwistedUnderTorque", "critical_torque", "torque_tension_condition", "twisted_under_torque"]
 
