@@ -2,6 +2,7 @@
 against independent references, warm starts, failures as rows, checkpoints and resume,
 interrupts, killed workers (local pool and a real Dask LocalCluster), the command line
 and the figures."""
+import concurrent.futures as cf
 import functools
 import json
 import multiprocessing
@@ -600,6 +601,113 @@ def test_the_workerless_count_starts_again_when_a_chunk_finishes():
     alive[0] = True  # a worker: no stop, and the count starts again
     now[0] += poll
     assert check() is None and check.since is None
+
+
+def test_the_workerless_stretch_starts_when_the_scheduler_answers():
+    """A slow scheduler (its first answer after 30 s, then 1 s each) does not shorten the
+    stretch: it counts from the first answer that found no worker."""
+    from rodopt.analysis import executors
+    now = [0.0]
+    delays = iter([30.0] + [1.0] * 1000)
+
+    class SlowClient:
+        def nthreads(self):
+            now[0] += next(delays)
+            return {}
+    check = executors.Workerless(SlowClient(), "tcp://x:1", clock=lambda: now[0])
+    while (why := check()) is None:
+        assert now[0] < 30.0 + executors.WORKERLESS_SECONDS
+    assert now[0] == 30.0 + executors.WORKERLESS_SECONDS and "no worker for" in why
+
+
+class _Stalling(cf.Executor):
+    """Runs the first ``ready`` tasks at once, then hands out futures that never finish
+    (a cluster whose workers are gone)."""
+
+    def __init__(self, ready: int) -> None:
+        self.ready = ready
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = cf.Future()
+        if self.ready > 0:
+            self.ready -= 1
+            future.set_result(fn(*args, **kwargs))
+        return future
+
+    def shutdown(self, wait=True, **kwargs):
+        pass
+
+
+def _stalled_runner(monkeypatch, nthreads):
+    """``open_runner`` replaced by a Dask-like runner over ``_Stalling`` whose no-worker
+    check asks ``nthreads`` (a fake client), on a fast clock."""
+    from rodopt.analysis import executors
+    now = [0.0]
+
+    class Client:
+        def nthreads(self):
+            now[0] += 10.0
+            return nthreads()
+    monkeypatch.setattr(executors, "POLL_SECONDS", 0.01)
+    ex = _Stalling(ready=2)
+    runner = executors.Runner("dask", 1, lambda: ex, description="a fake cluster",
+                              stall_reason=executors.Workerless(Client(), "tcp://fake:1", clock=lambda: now[0]))
+    monkeypatch.setattr(executors, "open_runner", lambda workers=None, scheduler=None: runner)
+
+
+def test_cli_sweep_stopped_by_a_cluster_without_workers_exits_1_and_says_why(capsys, tmp_path, monkeypatch):
+    _stalled_runner(monkeypatch, dict)
+    out = tmp_path / "s.csv"
+    code, stdout, err = run(capsys, "sweep", "cantilever-tip-load", "--set", "alpha=0.5:2:6", "--N", 10,
+                            "--chunk-size", 2, "--no-stability", "--out", out, "--json")
+    reason = "the Dask cluster at tcp://fake:1 has had no worker for 60 s"
+    assert code == 1 and f"rodopt: stopped: {reason}: 4 of 6 points kept" in err
+    rec = json.loads(stdout)
+    assert rec["stopped"] == reason and not rec["complete"] and rec["finished"] == 4
+    monkeypatch.undo()  # the real runner again: the same command resumes in this process
+    code, stdout, _ = run(capsys, "sweep", "cantilever-tip-load", "--set", "alpha=0.5:2:6", "--N", 10,
+                          "--chunk-size", 2, "--no-stability", "--out", out, "--json", "--workers", 1)
+    assert code == 0 and json.loads(stdout)["stopped"] == "" and len(pd.read_csv(out)) == 6  # resumed
+
+
+def test_cli_sweep_interrupted_exits_130(capsys, tmp_path, monkeypatch):
+    def interrupt():
+        raise KeyboardInterrupt
+    _stalled_runner(monkeypatch, interrupt)
+    code, _, err = run(capsys, "sweep", "cantilever-tip-load", "--set", "alpha=0.5:2:6", "--N", 10,
+                       "--chunk-size", 2, "--no-stability", "--out", tmp_path / "s.csv")
+    assert code == 130 and "rodopt: interrupted: 4 of 6 points kept" in err and "stopped" not in err
+
+
+def test_a_chunk_lost_with_its_worker_does_not_count_as_progress(monkeypatch):
+    """Only a chunk a worker ran restarts the no-worker count: one that failed because its
+    worker was lost (Dask's KilledWorker) says the opposite."""
+    from rodopt.analysis import executors
+
+    class KilledWorker(Exception):
+        pass
+
+    class Lost(cf.Executor):
+        def submit(self, fn, /, *args, **kwargs):
+            future = cf.Future()
+            future.set_exception(KilledWorker("gone"))
+            return future
+
+    class Check:
+        calls = 0
+
+        def __call__(self):
+            return None
+
+        def progressed(self):
+            Check.calls += 1
+    for executor, ran in ((Lost(), False), (_Stalling(ready=10**6), True)):
+        Check.calls = 0
+        runner = executors.Runner("dask", 1, lambda ex=executor: ex, stall_reason=Check())
+        monkeypatch.setattr(executors, "open_runner", lambda workers=None, scheduler=None, r=runner: r)
+        df = rodopt.sweep(cantilever, {"alpha": [1.0, 1.5, 2.0, 2.5]}, 10, stability=False, chunk_size=2, retries=0)
+        assert df.attrs["complete"] and len(df) == 4 and df["success"].all() == ran
+        assert (Check.calls > 0) == ran, (ran, Check.calls)
 
 
 def test_a_dask_scheduler_without_workers_is_refused_not_waited_on(monkeypatch):

@@ -325,7 +325,8 @@ class Workerless:
     """The ``Runner.stall_reason`` check of a Dask cluster: a message once it has had no
     worker for ``WORKERLESS_SECONDS`` (all of them died or left and none came back).  The
     driver calls it while no chunk finishes (every ``POLL_SECONDS``) and calls
-    ``progressed`` when one does, which starts the count again.
+    ``progressed`` when a worker ran one (not for a chunk lost with its worker), which
+    starts the count again.
 
     Parameters
     ----------
@@ -341,7 +342,8 @@ class Workerless:
         self.since: Optional[float] = None  # when the current stretch without workers began
 
     def progressed(self) -> None:
-        """A chunk finished: the cluster had a worker."""
+        """A worker ran a chunk (it finished, or failed other than by losing its worker):
+        the cluster had a worker."""
         self.since = None
 
     def __call__(self) -> Optional[str]:
@@ -349,7 +351,7 @@ class Workerless:
             alive = bool(self.client.nthreads())
         except Exception:  # noqa: BLE001 - the scheduler itself is gone: as no worker
             alive = False
-        now = self.clock()  # after the call: a slow answer is part of the stretch
+        now = self.clock()  # when the answer came: a slow answer does not shorten the stretch
         if alive:
             self.since = None
             return None

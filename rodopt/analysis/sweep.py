@@ -307,14 +307,15 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
                 if why:
                     return False, why
                 continue
-            if runner.stall_reason is not None and hasattr(runner.stall_reason, "progressed"):
-                runner.stall_reason.progressed()
+            ran = False  # whether a worker ran one of them (a lost worker's chunk says the opposite)
             for fut in finished:
                 task, gen = inflight.pop(fut)
                 try:
                     rows = fut.result()
+                    ran = True
                 except Exception as exc:  # noqa: BLE001 - a lost worker, a broken pool, a crash
                     lost = runner.lost(exc, gen)
+                    ran = ran or not lost
                     failures[task.key] += 1
                     if failures[task.key] <= retries:
                         queue.appendleft(task)
@@ -330,6 +331,8 @@ def _run(runner, tasks: list, store, done: dict, total: int, progress, retries: 
                     bar.update(len(rows))
                 elif callable(progress):
                     progress(len(done), total)
+            if ran and hasattr(runner.stall_reason, "progressed"):
+                runner.stall_reason.progressed()
     except KeyboardInterrupt:
         return False, "interrupted"
     finally:

@@ -8,6 +8,7 @@ from typing import Optional
 
 import numpy as np
 
+from rodopt.analysis.executors import WORKERLESS_SECONDS
 from rodopt.report.figure import FORMATS as FIGURE_FORMATS
 
 from .common import check_out, solve_options, write_file
@@ -21,8 +22,9 @@ SWEEP_HELP = ("Solves the problem at every point of the grid given by --set: NAM
               "The table (.parquet or .csv) has a row per point: parameters, status, energy, tip, reactions, "
               "stability verdict and smallest eigenvalue, iterations, times, the point it was started from.",
               "Exit codes: 0 every point converged, 1 the sweep completed but some points did not (their rows "
-              "say why) or it stopped unfinished (a Dask cluster with no worker for 60 s; finished points "
-              "kept: run again to resume), 2 bad input, 130 interrupted (finished points kept).")
+              "say why) or it stopped unfinished (a Dask cluster with no worker for "
+              f"{WORKERLESS_SECONDS:g} s; finished points kept: run again to resume), 2 bad input, 130 "
+              "interrupted (finished points kept).")
 
 
 SWEEP_FORMATS = ("parquet", "csv")
