@@ -291,6 +291,21 @@ class _General:
         )
 
 
+def _coarse_then_tight(prob, x: Array, y: Array, p: Array, tol: float, max_nodes: int):
+    """``solve_bvp`` of ``prob`` (its ``rhs``, ``bc``, ``jac``, ``bc_jac``) from the mesh ``x``
+    and states ``y`` with parameters ``p``: a coarse solve at ``max(tol, 1e-5)`` first (Newton
+    far from the solution at 1e-10 refines the mesh needlessly, often past ``max_nodes``),
+    then the tight one from it (``bc_tol = tol·1e-2``); ``RuntimeError`` if either fails."""
+    res = solve_bvp(prob.rhs, prob.bc, x, y, p=p, fun_jac=prob.jac, bc_jac=prob.bc_jac,
+                    tol=max(tol, 1e-5), max_nodes=max_nodes)
+    if res.status == 0 and tol < 1e-5:
+        res = solve_bvp(prob.rhs, prob.bc, res.x, res.y, p=res.p, fun_jac=prob.jac,
+                        bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2, max_nodes=max_nodes)
+    if res.status != 0:
+        raise RuntimeError(f"solve_bvp did not converge (status {res.status}): {res.message}")
+    return res
+
+
 def _solve_general(prob: _General, theta_guess: Callable[[Array], Array] | None, force_guess: ArrayLike,
                    tol: float, max_nodes: int) -> ExtendedPlanarSolution:
     tol = check_positive("tol", tol)
@@ -299,13 +314,7 @@ def _solve_general(prob: _General, theta_guess: Callable[[Array], Array] | None,
     t = np.linspace(0.0, 1.0, 201)
     Y = prob.guess(theta_guess, t)
     f0 = np.array(_pair("force_guess", force_guess)) * prob.L**2 / prob.B
-    res = solve_bvp(prob.rhs, prob.bc, t, Y, p=f0, fun_jac=prob.jac, bc_jac=prob.bc_jac,
-                    tol=max(tol, 1e-5), max_nodes=max_nodes)
-    if res.status == 0 and tol < 1e-5:
-        res = solve_bvp(prob.rhs, prob.bc, res.x, res.y, p=res.p, fun_jac=prob.jac,
-                        bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2, max_nodes=max_nodes)
-    if res.status != 0:
-        raise RuntimeError(f"solve_bvp did not converge (status {res.status}): {res.message}")
+    res = _coarse_then_tight(prob, t, Y, f0, tol, max_nodes)
     diag = {"nodes": float(len(res.x)), "max_rms_residual": float(np.max(res.rms_residuals)),
             "niter": float(res.niter), "segments": float(prob.K)}
     return prob.build(prob.stacked(res.sol), res.p, prob.integrals(res.sol, res.x), "solve_bvp", diag)

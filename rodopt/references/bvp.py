@@ -46,11 +46,11 @@ from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import cumulative_trapezoid, solve_bvp, solve_ivp
+from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.optimize import root
 
 from ._ends import _KIND, SOURCE, ClampedEnd, FreeEnd, PinnedEnd, PointLoad, SlidingEnd, Support, _pair
-from ._general_bvp import _General, _shoot_general, _solve_general
+from ._general_bvp import _coarse_then_tight, _General, _shoot_general, _solve_general
 from ._results import Array, PlanarSolution, check_positive, frozen, make_reactions
 
 __all__ = ["ClampedEnd", "FreeEnd", "PinnedEnd", "PointLoad", "SlidingEnd", "shoot_planar",
@@ -255,15 +255,7 @@ def solve_planar_bvp(
         if theta.shape != s.shape or not np.all(np.isfinite(theta)):
             raise ValueError("theta_guess(s) must return finite angles of the shape of s")
     f0 = np.array(_pair("force_guess", force_guess)) * prob.L**2 / prob.B
-    # A coarse solve first: Newton far from the solution at tol 1e-10 refines the mesh
-    # needlessly (often past max_nodes); the tight solve then starts next to the answer.
-    res = solve_bvp(prob.rhs, prob.bc, s, _guess_state(prob, s, theta), p=f0,
-                    fun_jac=prob.jac, bc_jac=prob.bc_jac, tol=max(tol, 1e-5), max_nodes=max_nodes)
-    if res.status == 0 and tol < 1e-5:
-        res = solve_bvp(prob.rhs, prob.bc, res.x, res.y, p=res.p, fun_jac=prob.jac,
-                        bc_jac=prob.bc_jac, tol=tol, bc_tol=tol * 1e-2, max_nodes=max_nodes)
-    if res.status != 0:
-        raise RuntimeError(f"solve_bvp did not converge (status {res.status}): {res.message}")
+    res = _coarse_then_tight(prob, s, _guess_state(prob, s, theta), f0, tol, max_nodes)
     diag = {"nodes": float(len(res.x)), "max_rms_residual": float(np.max(res.rms_residuals)),
             "niter": float(res.niter)}
     return prob.build(res.sol, res.p, _integrals(res.sol, res.x), "solve_bvp", diag)
