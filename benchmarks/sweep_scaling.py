@@ -4,7 +4,7 @@ elliptic-integral reference (``rodopt.references.cantilever_tip_load``).
 
 Measured, each as interleaved repeats in one process (this machine's speed drifts):
 
-1. points/s on one core (``workers=1``, the sweep in this process; ``batch`` = 16 points
+1. points/s on one core (``workers=1``, the sweep in this process; ``batch`` = ``rodopt.batch.BATCH`` points
    per IPOPT call, the default, and 1) against a warm-started
    ``scipy.integrate.solve_bvp`` loop at equal error (each α started from the previous
    α's mesh and solution; its tolerance the largest of a ladder that meets 1e-6); the
@@ -38,6 +38,7 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 import rodopt
+from rodopt.batch import BATCH
 from rodopt.references import cantilever_tip_load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -461,8 +462,8 @@ def main() -> None:
          f"{', '.join(f'{t:g}' for t in IPOPT_TOLS)} whose sweep meets the target, as solve_bvp's tolerance "
          "is the loosest of its ladder that does; rodopt's own feasibility and stationarity checks are "
          "unchanged), warm-started along α (the secant "
-         "predictor through the last two converged points, for all three levels), 16 points per IPOPT call "
-         "(`batch=16`, the default; `rodopt.solve_many`) unless said, stability not computed unless said.", "",
+         f"predictor through the last two converged points, for all three levels), {BATCH} points per IPOPT call "
+         f"(`batch={BATCH}`, the default; `rodopt.solve_many`) unless said, stability not computed unless said.", "",
          "| what | result |", "|---|---|",
          f"| rodopt max tip error over the 1000 α (vs elliptic integrals) | {err_rodopt:.2e} |",
          f"| solve_bvp warm loop: tolerance, max tip error | {bvp_tol:g}, {err_bvp:.2e} |",
@@ -475,7 +476,7 @@ def main() -> None:
          f"| rodopt / solve_bvp within the repeats above (runs up to six apart) | {fmt_range(ratio_bvp, '{:.2f}')} |",
          f"| one core, one point per IPOPT call (`batch=1`), points/s | {fmt_range(single)} |",
          f"| `batch=1` / solve_bvp (pairwise) | {fmt_range(ratio_single, '{:.2f}')} |",
-         f"| `batch=16` / `batch=1` (pairwise) | {fmt_range(gain, '{:.2f}')} |",
+         f"| `batch={BATCH}` / `batch=1` (pairwise) | {fmt_range(gain, '{:.2f}')} |",
          f"| 2 local workers, points/s | {fmt_range(two)} |",
          f"| 2 workers / 1 (pairwise; target ≥ 1.8) | {fmt_range(ratio_two, '{:.2f}')} |",
          f"| 2 workers of a `rodopt.LocalPool` kept between sweeps (its first sweep: "

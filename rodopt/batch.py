@@ -52,35 +52,23 @@ from .validate import flag, integer
 #: the keyword options of ``solve`` (``solve_many`` takes the same)
 SOLVE_OPTIONS = {k: v.default for k, v in inspect.signature(solve).parameters.items()
                  if v.kind is inspect.Parameter.KEYWORD_ONLY}
-#: default number of points per IPOPT call (the sweep benchmark's knee: 0.36 ms per point
-#: at 20, against 0.44 at 5 and 1.0 alone, for the N = 32/64 cantilever)
-BATCH = 16
-#: the default for 3D (spatial, framed) points: one per call.  A 3D batch is expanded to
-#: SX like any other, and its build is what decides: 2.3–2.8 s for 8 points of the 45° bend
-#: at N = 11/12 with three Richardson levels, 1.1–1.8 s for 4, against ≈ 0.8 ms a point
-#: saved (3.8 against 3.0 ms at tol 1e-7, ``results/sweep-3d.md``)
-BATCH_3D = 1
-#: a 3D sweep that gives each worker at least this many points batches ``BATCH_3D_LONG``
-#: points per call by default (the build of a batch of 4 pays after ≈ 1400–2300 points)
-LONG_3D = 4000
-BATCH_3D_LONG = 4
-#: the default for compiled 3D points (``jit=True``): a batch maps the point's compiled
-#: library (built in milliseconds), and 8 points per call was the 45° bend's fastest
-#: (1.2 IPOPT iterations a point from the quadratic predictor; 1.8 with 16)
-BATCH_3D_JIT = 8
+#: default number of points per IPOPT call for planar points: the 1000-point cantilever
+#: sweep at N = 16/32/64 (``benchmarks/sweep_scaling.py``) ran 1.13× faster at 32 than at
+#: 16 and about as fast at 48 and 64 (more IPOPT iterations a batch, each point predicted
+#: further ahead), and a batch that IPOPT does not solve is solved again point by point
+BATCH = 32
+#: the default for 3D (spatial, framed) points, compiled or not: the 45° bend (N = 11 with
+#: three Richardson levels, tol 1e-7) ran at 146, 302, 328 and 230 points/s with 1, 4, 8
+#: and 16 points per call (1.2 IPOPT iterations a point from the quadratic predictor at 8,
+#: 1.8 at 16)
+BATCH_3D = 8
 
 
-def default_batch(model: str, points_per_worker: float, jit: bool = False) -> int:
-    """Points per IPOPT call in a sweep whose points are solved in ``model`` and each of
-    whose workers gets ``points_per_worker`` points: ``BATCH`` for planar points, whose
-    batch builds in ≈ 0.1 s; for 3D ones compiled (``jit``) ``BATCH_3D_JIT``, whose batch
-    maps the point's library in milliseconds; otherwise ``BATCH_3D`` unless the sweep is
-    long enough for a batch's build (seconds) to pay (``LONG_3D``)."""
-    if model == "planar":
-        return BATCH
-    if jit:
-        return BATCH_3D_JIT
-    return BATCH_3D_LONG if points_per_worker >= LONG_3D else BATCH_3D
+def default_batch(model: str) -> int:
+    """Points per IPOPT call in a sweep whose points are solved in ``model``: ``BATCH``
+    for planar points, ``BATCH_3D`` for 3D ones.  A batch of any size builds in
+    milliseconds (``rodopt.nlp.batch``: the point's functions, mapped)."""
+    return BATCH if model == "planar" else BATCH_3D
 
 
 def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, pad: bool = False,
@@ -103,15 +91,14 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     pad : bool
         Pad a group shorter than ``batch`` (the end of ``scenes``, or a change of
         structure) to ``batch`` points with copies of its last point, so that one batch
-        NLP serves every group (a sweep's chunks end in remainders of every size, and a
-        batch NLP costs 0.1–3 s to build); the copies' results are dropped.  Default
-        False: a short group is a call of its own size.
+        NLP serves every group; the copies' results are dropped.  Default False: a short
+        group is a call of its own size (a batch NLP of another K builds in milliseconds,
+        ``rodopt.nlp.batch``, and is kept; a copy costs its share of the call).
     **options
         ``solve``'s keyword options.  Batching needs the default ``graph="mx"`` and no
         ``seek``; scenes with self-contact or held far from the origin are solved alone.
-        With ``jit=True`` a batch maps the point's compiled library (built in
-        milliseconds once the point is compiled) instead of expanding K copies of its
-        graph (0.1–3 s).
+        With ``jit=True`` a batch maps the point's compiled library (once the point is
+        compiled), otherwise the point's functions expanded to SX.
 
     Returns
     -------
@@ -143,8 +130,7 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
         if j - i == 1:
             out[i] = solve(scenes[i], N, initial=starts[i], **options)
         else:
-            # padded: one batch NLP per K serves every group (a build costs 0.1–3 s, a
-            # copy's share of the call ~0.2–4 ms), not one per remainder of a chunk
+            # padded: one batch NLP serves every group, not one per remainder
             idx = list(range(i, j)) + [j - 1] * ((batch - (j - i)) if pad else 0)
             done = _solve_batch([scenes[t] for t in idx], N, [plans[t][1] for t in idx], plans[i][0],
                                 [starts[t] for t in idx], opts, options, real=j - i)

@@ -55,12 +55,18 @@ def test_batched_points_match_the_elastica_and_the_points_alone(richardson):
 
 
 def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
-    """Six points at batch = 4 with ``pad=True`` (as a sweep asks): a call of four, then
-    the last two padded with copies to four (one batch NLP for both calls, not one more
-    for K = 2); the padded points are the points alone, and the copies are not
-    returned.  Without ``pad`` the last two are a call of two."""
+    """Six points at batch = 4 with ``pad=True``: a call of four, then the last two padded
+    with copies to four (one batch NLP for both calls, not one more for K = 2); the
+    padded points are the points alone, and the copies are not returned.  Without
+    ``pad`` (as a sweep asks) the last two are a call of two."""
     from rodopt.nlp.cache import _CACHE, clear_cache
     clear_cache()
+
+    def batch_sizes():  # the batch NLPs kept on the stack of the levels (rodopt.nlp.cache.get_batch)
+        stacks = [obj for k, obj in _CACHE.items() if k[0] == "stack" and k[1] == levels]
+        assert len(stacks) == 1
+        return sorted(stacks[0].__dict__.get("_batches", {}))
+
     first = rodopt.solve(cantilever(1.0), 20, richardson=3)
     alphas = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6]
     many = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3, pad=True)
@@ -68,7 +74,7 @@ def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
     assert [m.stats.extra["batch"].get("padded", 0) for m in many] == [0, 0, 0, 0, 2, 2]
     assert [m.stats.extra["batch"]["size"] for m in many] == [4, 4, 4, 4, 2, 2]
     levels = tuple(s.structure for s in first.levels)
-    assert sorted(k[2] for k in _CACHE if k[0] == "batch" and k[1] == levels) == [4]
+    assert batch_sizes() == [4]
     for a, m in zip(alphas[4:], many[4:]):
         alone = rodopt.solve(cantilever(a), 20, richardson=3, initial=first)
         np.testing.assert_allclose(m.positions, alone.positions, atol=1e-8)
@@ -77,7 +83,7 @@ def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
     assert many[4].stats.solve_seconds + many[5].stats.solve_seconds == pytest.approx(call, rel=1e-9)
     unpadded = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3)
     assert [m.stats.extra["batch"].get("padded", 0) for m in unpadded] == [0] * 6
-    assert sorted(k[2] for k in _CACHE if k[0] == "batch" and k[1] == levels) == [2, 4]
+    assert batch_sizes() == [2, 4]
 
 
 def test_a_point_that_fails_in_a_batch_is_solved_alone_and_its_neighbours_are_not_poisoned():
@@ -142,18 +148,25 @@ def test_bad_input_is_refused():
         rodopt.sweep(cantilever, {"alpha": [1.0, 2.0]}, 20, workers=1, batch=1.5)
 
 
-def test_the_sweep_batches_planar_lines_by_default_and_3d_points_only_when_asked():
+def test_the_sweep_batches_planar_and_3d_lines_by_default():
+    """Planar points 32 per call by default (here the 18 after the two that start the
+    secant, in one call of their own size); 3D ones 8, or as asked; the batched points
+    are the points solved one per call (IPOPT tol 1e-10)."""
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
-    assert planar["batch"].max() == 16 and planar["success"].all()
+    assert list(planar["batch"]) == [1, 1] + [18] * 18 and planar["success"].all()
 
-    turns = [0.1, 0.15, 0.2, 0.25, 0.3]
+    turns = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65]
     framed = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False)
-    assert set(framed["model"]) == {"framed"} and set(framed["batch"]) == {1} and framed["success"].all()
-    # asked for: the first two points alone (the secant needs two), the other three in one
-    # call padded to four
+    assert set(framed["model"]) == {"framed"} and framed["success"].all()
+    assert list(framed["batch"]) == [1, 1] + [8] * 8 + [2, 2]
+    # asked for: the first two points alone (the secant needs two), then calls of four
     asked = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False, batch=4)
-    assert list(asked["batch"]) == [1, 1, 3, 3, 3] and asked["success"].all()
-    np.testing.assert_allclose(asked["energy"], framed["energy"], rtol=1e-9)
+    alone = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False, batch=1)
+    assert list(asked["batch"]) == [1, 1] + [4] * 8 + [2, 2] and asked["success"].all()
+    assert set(alone["batch"]) == {1} and alone["success"].all()
+    for df in (asked, framed):
+        np.testing.assert_allclose(df["energy"], alone["energy"], rtol=1e-9)
+        np.testing.assert_allclose(df[["tip_x", "tip_y", "tip_z"]], alone[["tip_x", "tip_y", "tip_z"]], atol=1e-9)
 
 
 def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
@@ -311,15 +324,52 @@ def test_the_fused_checks_refuse_a_nan_the_maxima_would_hide():
     assert not np.isfinite(bad["sentinel"]).all()  # ... the sentinel does not
 
 
-def test_the_sweep_batches_3d_points_only_where_the_build_pays():
-    """``default_batch``: planar points 16 per call (their batch builds in ≈ 0.1 s); 3D
-    points one per call unless each worker gets ``LONG_3D`` points, where a batch's
-    build of seconds is paid back (≈ 0.8 ms saved a point, ``results/sweep-3d.md``)."""
-    from rodopt.batch import BATCH, BATCH_3D_JIT, BATCH_3D_LONG, LONG_3D, default_batch
-    assert default_batch("planar", 10) == default_batch("planar", 10**6) == BATCH == 16
-    assert default_batch("framed", 200) == default_batch("spatial", LONG_3D - 1) == 1
-    assert default_batch("framed", LONG_3D) == BATCH_3D_LONG == 4
-    assert default_batch("framed", 200, jit=True) == BATCH_3D_JIT == 8  # a compiled batch builds in ms
-    assert default_batch("planar", 200, jit=True) == BATCH
-    # the break-even the threshold is set above: build of a batch of 4 / time saved a point
-    assert LONG_3D > 1.8 / 0.8e-3
+def test_a_batch_maps_the_point_functions_block_diagonally_and_builds_nothing_per_point():
+    """``BatchNLP``: IPOPT's functions of K points are the point's own, mapped: the
+    batch's objective, constraints, gradient, Jacobian and Lagrangian Hessian at random
+    points, parameters and multipliers equal the point's evaluated point by point (the
+    Jacobian and Hessian as the block-diagonal matrix of the point's blocks), for a planar
+    point and for the framed Richardson stack of two levels; the batch's graph is the same
+    few nodes for 3 and 40 points (nothing is expanded or differentiated per point).  The
+    sweep's defaults: 32 planar points per call, 8 3D ones."""
+    import scipy.linalg
+
+    from rodopt.batch import BATCH, BATCH_3D, default_batch
+    from rodopt.nlp.cache import get_batch
+    from rodopt.nlp.ipopt import ipopt_options
+    from rodopt.nlp.structure import structure_of
+
+    assert default_batch("planar") == BATCH == 32
+    assert default_batch("framed") == default_batch("spatial") == BATCH_3D == 8
+    ip = ipopt_options(1e-10, 3000, False, None)
+    twisted = rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.7), rodopt.Clamp(),
+                           rodopt.Clamp((0.6, 0.2, 0.3), (0, 1, 0), (0, 0, 1), turns=0.3))
+    rng = np.random.default_rng(3)
+    for scene, levels in ((cantilever(2.0), 1), (twisted, 2)):
+        st = structure_of(scene, 6)
+        assert st.model == ("planar" if levels == 1 else "framed")
+        sts = [st.refined(2**k) for k in range(levels)]
+        K = 3
+        batch, _ = get_batch(sts, K, ip)
+        n, m, q = batch.point_sizes
+        x, p, lam = rng.normal(size=(K, n)), rng.normal(size=(K, q)), rng.normal(size=(K, m))
+        point, many = batch.base.solver, batch.solver
+        f1 = [float(point.get_function("nlp_f")(x[k], p[k])) for k in range(K)]
+        assert float(many.get_function("nlp_f")(x.ravel(), p.ravel())) == pytest.approx(sum(f1), rel=1e-12)
+        g = np.concatenate([np.asarray(point.get_function("nlp_g")(x[k], p[k])).ravel() for k in range(K)])
+        np.testing.assert_allclose(np.asarray(many.get_function("nlp_g")(x.ravel(), p.ravel())).ravel(), g,
+                                   rtol=1e-12, atol=1e-12)
+        grad = np.concatenate([np.asarray(point.get_function("nlp_grad_f")(x[k], p[k])[1]).ravel()
+                               for k in range(K)])
+        np.testing.assert_allclose(np.asarray(many.get_function("nlp_grad_f")(x.ravel(), p.ravel())[1]).ravel(),
+                                   grad, rtol=1e-12, atol=1e-12)
+        jac = scipy.linalg.block_diag(*[np.asarray(point.get_function("nlp_jac_g")(x[k], p[k])[1].full())
+                                        for k in range(K)])
+        np.testing.assert_allclose(many.get_function("nlp_jac_g")(x.ravel(), p.ravel())[1].full(), jac,
+                                   rtol=1e-12, atol=1e-12)
+        hess = scipy.linalg.block_diag(*[point.get_function("nlp_hess_l")(x[k], p[k], 1.5, lam[k]).full()
+                                         for k in range(K)])
+        np.testing.assert_allclose(many.get_function("nlp_hess_l")(x.ravel(), p.ravel(), 1.5, lam.ravel()).full(),
+                                   hess, rtol=1e-12, atol=1e-12)
+        big, _ = get_batch(sts, 40, ip)
+        assert big.solver.get_function("nlp_hess_l").n_nodes() == many.get_function("nlp_hess_l").n_nodes()

@@ -203,16 +203,16 @@ def test_only_small_non_planar_nlps_are_compiled_from_their_sx_graph(monkeypatch
 
 
 def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
-    """With ``jit=True`` a 3D sweep batches ``BATCH_3D_JIT`` points per call by default (a
-    compiled batch builds in milliseconds), and gives the points of the uncompiled sweep
-    (one per call: the same NLP, IPOPT tol 1e-10)."""
-    from rodopt.batch import BATCH_3D_JIT
+    """A 3D sweep batches ``BATCH_3D`` points per call by default, compiled (``jit``) or
+    not, and the compiled sweep gives the points of the uncompiled one (the same NLP,
+    IPOPT tol 1e-10)."""
+    from rodopt.batch import BATCH_3D
 
     grid = {"turns": np.linspace(0.2, 0.3, 12)}
     jit = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False, jit=True)
     sym = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False)
     assert jit["success"].all() and sym["success"].all()
-    assert (jit["batch"] == BATCH_3D_JIT).sum() >= 8 and set(sym["batch"]) == {1}
+    assert (jit["batch"] == BATCH_3D).sum() >= 8 and (sym["batch"] == BATCH_3D).sum() >= 8
     for c in ("tip_x", "tip_y", "tip_z", "energy", "start_mx"):
         np.testing.assert_allclose(jit[c], sym[c], atol=1e-8)
 

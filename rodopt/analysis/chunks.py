@@ -323,7 +323,7 @@ def _batch_rows(task: ChunkTask, first: int, group: list, converged: deque, work
             if guesses is not None and all(g is not None for g in guesses):
                 start, kind, source = guesses, "secant", last[1]
     try:
-        results = solve_many([c[0] for c in calls], calls[0][1], initial=start, batch=task.batch, pad=True, **kw)
+        results = solve_many([c[0] for c in calls], calls[0][1], initial=start, batch=task.batch, **kw)
     except Exception:  # noqa: BLE001 - e.g. an option the batch refuses: one at a time
         return {}
     share = (time.perf_counter() - t0) / len(group)

@@ -162,11 +162,9 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         three where the line has them: a batch is predicted up to K points ahead); each
         is still checked on its own, and a point that fails in a batch is solved alone
         (secant, neighbour, default).  1: one point per call.  Default
-        (``rodopt.batch.default_batch``): 16 for planar scenes, whose points are cheap
-        enough that IPOPT's fixed cost per call dominates; for 3D ones 1, or 4 where each
-        worker gets at least ``rodopt.batch.LONG_3D`` (4000) points (a 3D batch's NLP
-        takes seconds to build, 1.1–1.8 s for 4 points of the 45° bend, against ≈ 0.8 ms
-        saved a point; ``results/sweep-3d.md``).
+        (``rodopt.batch.default_batch``): 32 for planar scenes, whose points are cheap
+        enough that IPOPT's fixed cost per call dominates, 8 for 3D ones (a batch NLP of
+        any size builds in milliseconds: the point's own functions, mapped).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
         Richardson level), or from the last point.
@@ -230,7 +228,7 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         check_picklable("initial", initial, runner.kind)
         point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
         if batch is None:
-            batch = default_batch(model, len(g.points) / runner.workers, bool(solve_options.get("jit")))
+            batch = default_batch(model)
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},

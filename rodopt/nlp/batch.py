@@ -3,7 +3,7 @@
 
 The points share one structure (the same supports, N, options; only numbers differ), so
 their NLP is K copies of one point's NLP with their own variables and parameter blocks:
-one CasADi ``map`` of the point's ``(f, g)`` — the Hessian and Jacobian are
+CasADi ``map`` s of the point's functions and derivatives — the Hessian and Jacobian are
 block-diagonal, and IPOPT's work per iteration grows like K while its fixed cost does not.
 A point is one structure (``RodNLP``) or the Richardson levels of one scene
 (``StackedNLP``).  The post-processing function is mapped the same way: one CasADi call
@@ -25,8 +25,8 @@ from rodopt.discrete.geometry import cross
 
 from . import numeric
 from .build import PostValues
-from .compiled import is_compiled, library_batch
-from .ipopt import EXPAND_LIMIT, bounds_arrays, solver_options
+from .compiled import POINT_FUNCTIONS, is_compiled, library_functions
+from .ipopt import bounds_arrays, solver_options
 from .parameters import param_slices
 from .stack import split_levels
 
@@ -34,12 +34,17 @@ from .stack import split_levels
 class BatchNLP:
     """K copies of one point's NLP ``base`` in one NLP (block-diagonal derivatives).
 
+    IPOPT calls the point's own functions and derivatives (``point_functions``: those of
+    its solver expanded to SX, or of its compiled library), mapped over the K points
+    (``mapped_solver``): nothing is differentiated for the batch, so a batch of any K
+    builds in milliseconds, and the K points' SX evaluations are the same instructions as
+    K expanded copies of the point's graph (which cost ≈ 12 ms a point to build: 0.6 s
+    for 48 points of the N = 16/32/64 cantilever, 1.8–2.8 s for 8 of the 45° bend).
+
     Parameters
     ----------
     base : RodNLP, StackedNLP, CompiledNLP or CompiledStack
-        One point's NLP: symbolic (``x``, ``p``, ``f``, ``g``, ``lam_g``, ``post``; the
-        batch is one map of its graph, expanded to SX) or compiled (``library_batch``:
-        the map of its library's functions and derivatives).
+        One point's NLP: symbolic (``x``, ``p``, ``f``, ``g``, ``post``) or compiled.
     K : int
         Number of points.
     ipopt : dict
@@ -51,6 +56,10 @@ class BatchNLP:
         Sizes of the batch (K × the point's).
     solver : casadi.Function
         The batch's ``nlpsol``.
+    post : casadi.Function
+        The point's ``post`` mapped over the K points.
+    expanded : bool
+        Whether the point's functions are SX (its expanded graph).
     """
 
     def __init__(self, base, K: int, ipopt: dict) -> None:
@@ -58,25 +67,10 @@ class BatchNLP:
         n, m = base.n_var, base.n_con
         self.n_var, self.n_con = n * K, m * K
         self.bounds = bounds_arrays(*(np.tile(getattr(base, k), K) for k in ("lbx", "ubx", "lbg", "ubg")))
-        if is_compiled(base):  # the point's compiled functions, mapped (built in milliseconds)
-            self.solver, self.post = library_batch(base, K, ipopt)
-            self.point_sizes = (n, m, int(self.post.nnz_in(1)) // K)
-            self.expanded = False
-            return
-        q = int(base.p.numel())
-        self.point_sizes = (n, m, q)
-        point = ca.Function("point", [base.x, base.p], [base.f, base.g])
-        X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
-        f, g = point.map(K)(ca.reshape(X, n, K), ca.reshape(P, q, K))
-        # expanded to SX up to EXPAND_LIMIT variables (as a reused single NLP is): the batch's
-        # gradient and Hessian then cost about half and a quarter of the MX map's (the
-        # 16-point N = 16/32/64 cantilever: IPOPT call 6.6 → 4.8 ms), for 0.14 s of build
-        # there and 2.3–2.7 s for 8 points of the framed 45° bend
-        self.expanded = n * K <= EXPAND_LIMIT
-        self.solver = ca.nlpsol("rodopt_batch", "ipopt",
-                                {"x": X, "p": P, "f": ca.sum2(f), "g": ca.reshape(g, m * K, 1)},
-                                {**solver_options(ipopt), "expand": self.expanded})
-        self.post = (base.post.expand() if self.expanded else base.post).map(K)
+        fns, post, self.expanded = point_functions(base)
+        self.point_sizes = (n, m, int(post.nnz_in(1)))
+        self.solver = mapped_solver(fns, K, ipopt)
+        self.post = post.map(K)
 
     def post_values(self, x: np.ndarray, p: np.ndarray, lam_g: np.ndarray) -> list:
         """Every point's ``PostValues`` (a list per point of one per level for a stack),
@@ -88,6 +82,57 @@ class BatchNLP:
         if levels is None:
             return [PostValues.split(out[:, k], self.base.post_sizes) for k in range(K)]
         return [split_levels(levels, out[:, k]) for k in range(K)]
+
+
+def point_functions(base) -> tuple:
+    """``(functions, post, expanded)`` of one point's NLP ``base``: its solver's
+    ``POINT_FUNCTIONS`` by name (those IPOPT uses: no ``nlp_hess_l`` under a Hessian
+    approximation), its ``post``, and whether they are SX.  A compiled point's come from
+    its library; a symbolic point is first expanded to SX (``expand``: up to
+    ``EXPAND_LIMIT`` variables and where every operation has an SX form, once — the
+    cache does it anyway for an NLP that is reused, and a batch's is), otherwise its MX
+    graph's functions are mapped."""
+    if is_compiled(base):
+        fns, post = library_functions(base)
+        return fns, post, False
+    if hasattr(base, "expand"):
+        base.expand()
+    solver = base.solver
+    fns = {name: solver.get_function(name) for name in POINT_FUNCTIONS if solver.has_function(name)}
+    return fns, base.post, base.post.is_a("SXFunction")
+
+
+def mapped_solver(fns: dict, K: int, ipopt: dict) -> ca.Function:
+    """The ``nlpsol`` of K copies of the point whose functions are ``fns``
+    (``point_functions``): IPOPT calls them mapped over the K points, and the batch's
+    Jacobian and Hessian are the point's placed block-diagonally (the nonzeros of the K
+    blocks side by side are, in order, those of their diagonal concatenation)."""
+    n, q, m = fns["nlp_f"].nnz_in(0), fns["nlp_f"].nnz_in(1), fns["nlp_g"].nnz_out(0)
+    X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", m * K)
+    Xk, Pk = ca.reshape(X, n, K), ca.reshape(P, q, K)
+
+    def diagonal(blocks, sparsity):  # (rows, K·cols) side by side → block diagonal
+        return ca.sparsity_cast(blocks, ca.diagcat(*[sparsity] * K))
+
+    f_k, grad_k = fns["nlp_grad_f"].map(K)(Xk, Pk)
+    g_k, jac_k = fns["nlp_jac_g"].map(K)(Xk, Pk)
+    derivatives = {
+        "grad_f": ca.Function("grad_f", [X, P], [ca.sum2(f_k), ca.reshape(grad_k, n * K, 1)]),
+        "jac_g": ca.Function("jac_g", [X, P], [ca.reshape(g_k, m * K, 1),
+                                               diagonal(jac_k, fns["nlp_jac_g"].sparsity_out(1))])}
+    if "nlp_hess_l" in fns:  # absent under a Hessian approximation (IPOPT's option)
+        hess_k = fns["nlp_hess_l"].map(K)(Xk, Pk, ca.repmat(lam_f, 1, K), ca.reshape(lam_g, m, K))
+        derivatives["hess_lag"] = ca.Function("hess_lag", [X, P, lam_f, lam_g],
+                                              [diagonal(hess_k, fns["nlp_hess_l"].sparsity_out(0))])
+    nlp = {"x": X, "p": P, "f": ca.sum2(fns["nlp_f"].map(K)(Xk, Pk)),
+           "g": ca.reshape(fns["nlp_g"].map(K)(Xk, Pk), m * K, 1)}
+    # the mapped functions' derivatives are given: CasADi must not differentiate them
+    # again (f and g at the solution, ∇L for lam_x/lam_p; rodopt reads only x and lam_g
+    # of the solver and computes the rest in ``post``)
+    return ca.nlpsol("rodopt_batch", "ipopt", nlp,
+                     {**solver_options(ipopt), "calc_f": False, "calc_g": False, "no_nlp_grad": True,
+                      **derivatives})
 
 
 class LevelArrays(NamedTuple):

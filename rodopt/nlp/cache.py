@@ -53,13 +53,16 @@ def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple:
 
 def get_batch(structures: list, K: int, ipopt: dict, jit: bool = False) -> tuple:
     """The ``BatchNLP`` of K points of these structures (one, or Richardson levels) and
-    whether it was cached: a map of the point's symbolic graph, or with ``jit`` of its
-    compiled library (``rodopt.nlp.compiled.library_batch``)."""
-    def build():
-        base = (get_nlp(structures[0], ipopt, jit=jit)[0] if len(structures) == 1
-                else get_stacked(structures, ipopt, jit)[0])
-        return BatchNLP(base, K, ipopt)
-    return cached(("batch", tuple(structures), int(K), tuple(sorted(ipopt.items())), jit), build)
+    whether it was cached: a map of the point's functions (``rodopt.nlp.batch``), built in
+    milliseconds and kept on the point's NLP (one per K, as long as that NLP is cached),
+    so that a sweep's groups of every size do not push built NLPs out of the cache."""
+    base = (get_nlp(structures[0], ipopt, jit=jit)[0] if len(structures) == 1
+            else get_stacked(structures, ipopt, jit)[0])
+    batches = base.__dict__.setdefault("_batches", {})
+    if int(K) in batches:
+        return batches[int(K)], True
+    batches[int(K)] = batch = BatchNLP(base, K, ipopt)
+    return batch, False
 
 
 def clear_cache() -> None:

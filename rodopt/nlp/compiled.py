@@ -249,7 +249,8 @@ class CompiledStack:
         return split_levels(self.levels, numeric.call(self.post, [x, p, lam_g])[0])
 
 
-#: the library's functions a batch of its point maps (``library_batch``)
+#: a point's functions a batch maps (``rodopt.nlp.batch.mapped_solver``): CasADi's names
+#: for an nlpsol's objective, constraints and their derivatives
 POINT_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 #: the most SX instructions (of ``POINT_FUNCTIONS``) a compiled NLP is generated from; a
 #: larger or planar one is generated from its MX graph.  The 45° bend's Richardson stack
@@ -265,40 +266,14 @@ def is_compiled(nlp) -> bool:
     return isinstance(nlp, (CompiledNLP, CompiledStack))
 
 
-def library_batch(base, K: int, ipopt: dict) -> tuple:
-    """``(solver, post)`` of K copies of the compiled point ``base`` in one NLP: IPOPT
-    calls the point library's own functions, mapped over the K points, and the batch's
-    Jacobian and Hessian are the point's compiled ones placed block-diagonally (the
-    nonzeros of the K blocks side by side are, in order, those of their diagonal
-    concatenation), so nothing is differentiated or compiled again: a batch of 8 points of
-    the 45° bend's Richardson stack builds in 3 ms, against 1.8 s expanded to SX."""
-    fn = {name: ca.external(name, str(base.path)) for name in POINT_FUNCTIONS}
-    n, q, m = fn["nlp_f"].nnz_in(0), fn["nlp_f"].nnz_in(1), fn["nlp_g"].nnz_out(0)
-    X, P = ca.MX.sym("x", n * K), ca.MX.sym("p", q * K)
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", m * K)
-    Xk, Pk = ca.reshape(X, n, K), ca.reshape(P, q, K)
-
-    def diagonal(blocks, sparsity):  # (rows, K·cols) side by side → block diagonal
-        return ca.sparsity_cast(blocks, ca.diagcat(*[sparsity] * K))
-
-    f_k, grad_k = fn["nlp_grad_f"].map(K)(Xk, Pk)
-    g_k, jac_k = fn["nlp_jac_g"].map(K)(Xk, Pk)
-    hess_k = fn["nlp_hess_l"].map(K)(Xk, Pk, ca.repmat(lam_f, 1, K), ca.reshape(lam_g, m, K))
-    derivatives = {
-        "grad_f": ca.Function("grad_f", [X, P], [ca.sum2(f_k), ca.reshape(grad_k, n * K, 1)]),
-        "jac_g": ca.Function("jac_g", [X, P], [ca.reshape(g_k, m * K, 1),
-                                               diagonal(jac_k, fn["nlp_jac_g"].sparsity_out(1))]),
-        "hess_lag": ca.Function("hess_lag", [X, P, lam_f, lam_g],
-                                [diagonal(hess_k, fn["nlp_hess_l"].sparsity_out(0))])}
-    nlp = {"x": X, "p": P, "f": ca.sum2(fn["nlp_f"].map(K)(Xk, Pk)),
-           "g": ca.reshape(fn["nlp_g"].map(K)(Xk, Pk), m * K, 1)}
-    # the mapped library functions have no derivatives of their own: CasADi must not try
-    # to differentiate them (f and g at the solution, ∇L for lam_x/lam_p; rodopt reads
-    # only x and lam_g of the solver and computes the rest in ``post``)
-    solver = ca.nlpsol("rodopt_batch", "ipopt", nlp,
-                       {**solver_options(ipopt), "calc_f": False, "calc_g": False, "no_nlp_grad": True,
-                        **derivatives})
-    return solver, ca.external("post", str(base.path)).map(K)
+def library_functions(base) -> tuple:
+    """``(functions, post)`` of the compiled point ``base``: its library's
+    ``POINT_FUNCTIONS`` by name and its ``post``, which a batch maps
+    (``rodopt.nlp.batch.mapped_solver``: nothing is differentiated or compiled again; a
+    batch of 8 points of the 45° bend's Richardson stack builds in 3 ms, against 1.8 s
+    expanded to SX)."""
+    return ({name: ca.external(name, str(base.path)) for name in POINT_FUNCTIONS},
+            ca.external("post", str(base.path)))
 
 
 def _load(key: str, structures: list, ipopt: dict, graph: str):

@@ -51,8 +51,10 @@ EXPAND_LIMIT = 20_000
 
 def expand_solver(nlp, name: str) -> bool:
     """Rebuild ``nlp.solver`` (IPOPT options ``nlp.ipopt``) and ``nlp.post`` from the
-    same symbols, expanded to SX (see ``EXPAND_AFTER``); False if ``nlp`` is too large
-    or its graph does not expand (it is then left as it was)."""
+    same symbols, expanded to SX (see ``EXPAND_AFTER``), once; False if ``nlp`` is too
+    large or its graph does not expand (it is then left as it was)."""
+    if nlp.__dict__.get("_expanded"):
+        return True
     if nlp.n_var > EXPAND_LIMIT:
         return False
     try:
@@ -62,6 +64,7 @@ def expand_solver(nlp, name: str) -> bool:
     except RuntimeError:  # an MX operation without an SX form: keep the MX graph
         return False
     nlp.solver, nlp.post = solver, post
+    nlp.__dict__["_expanded"] = True
     return True
 
 
