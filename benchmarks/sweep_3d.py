@@ -74,7 +74,7 @@ BVP_TOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6)
 #: IPOPT reads the start's multipliers (the sweep's predictors extrapolate them too)
 WARM = {"warm_start_init_point": "yes"}
 #: rodopt settings tried: (N, sweep and solve options); Richardson over N, 2N (, 4N), one
-#: point per IPOPT call (``batch=1``, the sweep's default for 3D scenes) or 8, 16;
+#: point per IPOPT call (``batch=1``) or 8 (the sweep's default for 3D scenes), 16;
 #: IPOPT's ``tol`` (default 1e-10) loosened as solve_bvp's is, where the target allows
 #: (rodopt's own feasibility and stationarity checks are unchanged); the start's
 #: multipliers read (``WARM``); the NLP compiled (``jit``: into a cache directory made

@@ -71,7 +71,7 @@ def default_batch(model: str) -> int:
     return BATCH if model == "planar" else BATCH_3D
 
 
-def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BATCH, pad: bool = False,
+def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: Optional[int] = None, pad: bool = False,
                **options) -> list:
     """Solve ``scenes`` (each as ``solve(scene, N, **options)`` would), K = ``batch`` of
     the same structure per IPOPT call.
@@ -86,8 +86,9 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     initial : None, one start for all, or a list of one start per scene
         As for ``solve`` (a Result of the same structure starts from its exact NLP point;
         with ``richardson``, a tuple of one predicted ``Solution`` per level).
-    batch : int
-        Points per IPOPT call (1: every scene alone, as ``solve``).
+    batch : int, optional
+        Points per IPOPT call (1: every scene alone, as ``solve``); None (default):
+        ``default_batch`` of each group's model (``BATCH`` planar, ``BATCH_3D`` 3D).
     pad : bool
         Pad a group shorter than ``batch`` (the end of ``scenes``, or a change of
         structure) to ``batch`` points with copies of its last point, so that one batch
@@ -109,7 +110,8 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     unknown = sorted(set(options) - set(SOLVE_OPTIONS) - {"initial"})
     if unknown:
         raise ValueError(f"solve_many: unknown option(s) {', '.join(unknown)}; expected options of rodopt.solve")
-    batch = integer("batch", batch, minimum=1)
+    if batch is not None:
+        batch = integer("batch", batch, minimum=1)
     flag("pad", pad)
     if isinstance(initial, list):
         if len(initial) != len(scenes):
@@ -124,19 +126,20 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: int = BAT
     i = 0
     while i < len(scenes):
         j = i + 1
-        while j < len(scenes) and j - i < batch and plans[i] is not None and plans[j] is not None \
+        K = 1 if plans[i] is None else batch if batch is not None else default_batch(plans[i][0][0].model)
+        while j < len(scenes) and j - i < K and plans[i] is not None and plans[j] is not None \
                 and plans[j][0] == plans[i][0]:
             j += 1
         if j - i == 1:
             out[i] = solve(scenes[i], N, initial=starts[i], **options)
         else:
             # padded: one batch NLP serves every group, not one per remainder
-            idx = list(range(i, j)) + [j - 1] * ((batch - (j - i)) if pad else 0)
+            idx = list(range(i, j)) + [j - 1] * ((K - (j - i)) if pad else 0)
             done = _solve_batch([scenes[t] for t in idx], N, [plans[t][1] for t in idx], plans[i][0],
                                 [starts[t] for t in idx], opts, options, real=j - i)
             if len(idx) > j - i:
                 for res in done[:j - i]:
-                    res.stats.extra["batch"].update(size=j - i, padded=batch - (j - i))
+                    res.stats.extra["batch"].update(size=j - i, padded=K - (j - i))
             out[i:j] = done[:j - i]
         i = j
     return out

@@ -151,9 +151,13 @@ def test_bad_input_is_refused():
 def test_the_sweep_batches_planar_and_3d_lines_by_default():
     """Planar points 32 per call by default (here the 18 after the two that start the
     secant, in one call of their own size); 3D ones 8, or as asked; the batched points
-    are the points solved one per call (IPOPT tol 1e-10)."""
+    are the points solved one per call (IPOPT tol 1e-10).  A short group is not padded:
+    the one batch NLP built is of its own size."""
+    from rodopt.nlp.cache import _CACHE, clear_cache
+    clear_cache()
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
     assert list(planar["batch"]) == [1, 1] + [18] * 18 and planar["success"].all()
+    assert sorted(K for nlp in _CACHE.values() for K in nlp.__dict__.get("_batches", {})) == [18]
 
     turns = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65]
     framed = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False)
@@ -372,4 +376,37 @@ def test_a_batch_maps_the_point_functions_block_diagonally_and_builds_nothing_pe
         np.testing.assert_allclose(many.get_function("nlp_hess_l")(x.ravel(), p.ravel(), 1.5, lam.ravel()).full(),
                                    hess, rtol=1e-12, atol=1e-12)
         big, _ = get_batch(sts, 40, ip)
+        assert many.get_function("nlp_hess_l").name() == "hess_lag"  # the mapped one, not CasADi's own
         assert big.solver.get_function("nlp_hess_l").n_nodes() == many.get_function("nlp_hess_l").n_nodes()
+
+
+def test_a_batch_of_a_point_that_does_not_expand_maps_its_mx_functions_and_expansion_is_tried_once(monkeypatch):
+    """A point whose graph does not expand to SX (made to here: every expanding nlpsol
+    raises, as CasADi does for an MX operation without an SX form) is batched from its
+    MX graph's functions: the batched points are the points alone, and the expansion was
+    tried once for batches of two sizes (not once per K)."""
+    import casadi as ca
+
+    from rodopt.nlp.cache import _CACHE, clear_cache
+
+    clear_cache()
+    real, tried = ca.nlpsol, []
+
+    def no_sx(*args):
+        if len(args) > 3 and args[3].get("expand"):
+            tried.append(args[0])
+            raise RuntimeError("no SX form (made to fail here)")
+        return real(*args)
+
+    monkeypatch.setattr(ca, "nlpsol", no_sx)
+    first = rodopt.solve(cantilever(1.0), 12)
+    many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3)], 12, initial=first, batch=3)
+    more = rodopt.solve_many([cantilever(a) for a in (1.4, 1.5)], 12, initial=first, batch=2)
+    bases = [nlp for nlp in _CACHE.values() if nlp.__dict__.get("_batches")]
+    assert len(bases) == 1 and sorted(bases[0]._batches) == [2, 3]
+    assert not any(b.expanded for b in bases[0]._batches.values()) and not bases[0].post.is_a("SXFunction")
+    assert len(tried) == 1
+    for a, res in zip((1.1, 1.2, 1.3, 1.4, 1.5), many + more):
+        assert res.success and res.stats.extra["batch"]["alone"] is None
+        alone = rodopt.solve(cantilever(a), 12, initial=first)
+        np.testing.assert_allclose(res.positions, alone.positions, atol=1e-8)

@@ -109,7 +109,7 @@ def test_a_compiled_richardson_result_warm_starts_the_next_framed_point(cache):
 
 
 def test_a_compiled_batch_maps_the_point_library_and_gives_the_symbolic_batch(cache):
-    """A batch of compiled points (``library_batch``) calls the point's own compiled
+    """A batch of compiled points (``library_functions``, mapped) calls the point's own compiled
     functions and derivatives, placed block-diagonally: no second library is compiled, and
     the batch's points are the symbolic batch's (the same NLP and IPOPT iterates, up to
     the round-off of compiled against interpreted evaluation), framed Richardson levels
@@ -212,7 +212,7 @@ def test_a_compiled_3d_sweep_batches_its_points_by_default(cache):
     jit = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False, jit=True)
     sym = R.sweep(twisted_clamps, grid, 8, workers=1, stability=False)
     assert jit["success"].all() and sym["success"].all()
-    assert (jit["batch"] == BATCH_3D).sum() >= 8 and (sym["batch"] == BATCH_3D).sum() >= 8
+    assert list(jit["batch"]) == list(sym["batch"]) == [1, 1] + [BATCH_3D] * 8 + [2, 2]
     for c in ("tip_x", "tip_y", "tip_z", "energy", "start_mx"):
         np.testing.assert_allclose(jit[c], sym[c], atol=1e-8)
 

@@ -51,10 +51,12 @@ EXPAND_LIMIT = 20_000
 
 def expand_solver(nlp, name: str) -> bool:
     """Rebuild ``nlp.solver`` (IPOPT options ``nlp.ipopt``) and ``nlp.post`` from the
-    same symbols, expanded to SX (see ``EXPAND_AFTER``), once; False if ``nlp`` is too
-    large or its graph does not expand (it is then left as it was)."""
-    if nlp.__dict__.get("_expanded"):
-        return True
+    same symbols, expanded to SX (see ``EXPAND_AFTER``); False if ``nlp`` is too large
+    or its graph does not expand (it is then left as it was).  Tried once per ``nlp``:
+    the answer is kept (a batch of every new K asks again)."""
+    if "_expanded" in nlp.__dict__:
+        return nlp.__dict__["_expanded"]
+    nlp.__dict__["_expanded"] = False
     if nlp.n_var > EXPAND_LIMIT:
         return False
     try:

@@ -65,7 +65,8 @@ class StackedNLP:
     levels : list of RodNLP
         One graph per resolution (no solver of their own).
     x, p, f, g, lam_g : casadi.MX
-        The stacked symbols and expressions (a ``rodopt.nlp.batch.BatchNLP`` maps them).
+        The stacked symbols and expressions (a ``rodopt.nlp.batch.BatchNLP`` maps the
+        solver's functions of them).
     post : casadi.Function
         ``(x, p, lam_g)`` → the flat ``RodNLP.post`` outputs of every level, in order:
         one call for all levels (split by ``post_values``).
