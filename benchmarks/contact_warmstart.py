@@ -42,7 +42,7 @@ import numpy as np
 
 import rodopt
 from rodopt.analysis import continuation as cont_module
-from rodopt.batch import BATCH
+from rodopt.batch import BATCH_CONTACT
 from rodopt.nlp.ipopt import CONTACT_WARM_START
 from rodopt.problems.registry import load_problem
 
@@ -202,9 +202,10 @@ def main(argv=None) -> None:
         "point is the start): without that, the step on which the tip first reaches the floor "
         "(α ≈ 0.97) took 21 iterations from a predicted tip below the floor; rodopt.sweep's secant "
         "starts keep the same guard.  rodopt.sweep solves the first two points of a line alone and "
-        f"then {BATCH} points per IPOPT call from the secant through the last two converged points, and "
+        f"then {BATCH_CONTACT} points per IPOPT call from the secant through the last two converged points, and "
         "has no separate options for its warm points: "
-        f"the `ipopt=` options shown apply to every point ({BATCH} points per IPOPT call by default: "
+        f"the `ipopt=` options shown apply to every point ({BATCH_CONTACT} points per IPOPT call by default "
+        "for scenes with obstacles: "
         "a batch's iterations are those of its hardest point, here the batch in which the tip "
         "reaches the floor).  The lifted rod's lift-off point crosses a node at most steps, "
         "and an interior-point method has to carry the complementarity of the nodes that "

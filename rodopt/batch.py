@@ -62,12 +62,20 @@ BATCH = 32
 #: and 16 points per call (1.2 IPOPT iterations a point from the quadratic predictor at 8,
 #: 1.8 at 16)
 BATCH_3D = 8
+#: the default for scenes with obstacles (planar or 3D): a batch takes the iterations of
+#: its hardest point, and where the contact set changes a point takes several (the
+#: cantilever pushed onto a floor, 200 points with ``CONTACT_WARM_START``: 0.55, 0.57 and
+#: 0.84 s at 8, 16 and 32 points per call; 2.3, 2.5 and 4.7 iterations a point)
+BATCH_CONTACT = 8
 
 
-def default_batch(model: str) -> int:
-    """Points per IPOPT call in a sweep whose points are solved in ``model``: ``BATCH``
-    for planar points, ``BATCH_3D`` for 3D ones.  A batch of any size builds in
-    milliseconds (``rodopt.nlp.batch``: the point's functions, mapped)."""
+def default_batch(model: str, contact: bool = False) -> int:
+    """Points per IPOPT call in a sweep whose points are solved in ``model``, with
+    obstacles (``contact``) or without: ``BATCH`` for planar points, ``BATCH_3D`` for 3D
+    ones, ``BATCH_CONTACT`` with obstacles.  A batch of any size builds in milliseconds
+    (``rodopt.nlp.batch``: the point's functions, mapped)."""
+    if contact:
+        return BATCH_CONTACT
     return BATCH if model == "planar" else BATCH_3D
 
 
@@ -88,7 +96,7 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: Optional[
         with ``richardson``, a tuple of one predicted ``Solution`` per level).
     batch : int, optional
         Points per IPOPT call (1: every scene alone, as ``solve``); None (default):
-        ``default_batch`` of each group's model (``BATCH`` planar, ``BATCH_3D`` 3D).
+        ``default_batch`` of each group's model and obstacles.
     pad : bool
         Pad a group shorter than ``batch`` (the end of ``scenes``, or a change of
         structure) to ``batch`` points with copies of its last point, so that one batch
@@ -126,7 +134,8 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: Optional[
     i = 0
     while i < len(scenes):
         j = i + 1
-        K = 1 if plans[i] is None else batch if batch is not None else default_batch(plans[i][0][0].model)
+        K = (1 if plans[i] is None else batch if batch is not None
+             else default_batch(plans[i][0][0].model, bool(plans[i][0][0].contact)))
         while j < len(scenes) and j - i < K and plans[i] is not None and plans[j] is not None \
                 and plans[j][0] == plans[i][0]:
             j += 1

@@ -150,7 +150,8 @@ def test_bad_input_is_refused():
 
 def test_the_sweep_batches_planar_and_3d_lines_by_default():
     """Planar points 32 per call by default (here the 18 after the two that start the
-    secant, in one call of their own size); 3D ones 8, or as asked; the batched points
+    secant, in one call of their own size); 3D ones and those with obstacles 8, or as
+    asked; the batched points
     are the points solved one per call (IPOPT tol 1e-10).  A short group is not padded:
     the one batch NLP built is of its own size."""
     from rodopt.nlp.cache import _CACHE, clear_cache
@@ -171,6 +172,10 @@ def test_the_sweep_batches_planar_and_3d_lines_by_default():
     for df in (asked, framed):
         np.testing.assert_allclose(df["energy"], alone["energy"], rtol=1e-9)
         np.testing.assert_allclose(df[["tip_x", "tip_y", "tip_z"]], alone[["tip_x", "tip_y", "tip_z"]], atol=1e-9)
+    # a planar scene with an obstacle: 8 per call (a batch takes its hardest point's iterations)
+    from rodopt.problems.registry import load_problem
+    floor = load_problem("cantilever-on-floor").sweep(alpha=np.linspace(0.5, 3.0, 12), workers=1, stability=False)
+    assert list(floor["batch"]) == [1, 1] + [8] * 8 + [2, 2] and floor["success"].all()
 
 
 def test_a_point_refused_by_rodopts_checks_in_a_converged_batch_is_solved_alone(monkeypatch):
@@ -335,16 +340,17 @@ def test_a_batch_maps_the_point_functions_block_diagonally_and_builds_nothing_pe
     Jacobian and Hessian as the block-diagonal matrix of the point's blocks), for a planar
     point and for the framed Richardson stack of two levels; the batch's graph is the same
     few nodes for 3 and 40 points (nothing is expanded or differentiated per point).  The
-    sweep's defaults: 32 planar points per call, 8 3D ones."""
+    sweep's defaults: 32 planar points per call, 8 3D ones, 8 with obstacles."""
     import scipy.linalg
 
-    from rodopt.batch import BATCH, BATCH_3D, default_batch
+    from rodopt.batch import BATCH, BATCH_3D, BATCH_CONTACT, default_batch
     from rodopt.nlp.cache import get_batch
     from rodopt.nlp.ipopt import ipopt_options
     from rodopt.nlp.structure import structure_of
 
     assert default_batch("planar") == BATCH == 32
     assert default_batch("framed") == default_batch("spatial") == BATCH_3D == 8
+    assert default_batch("planar", contact=True) == default_batch("framed", contact=True) == BATCH_CONTACT == 8
     ip = ipopt_options(1e-10, 3000, False, None)
     twisted = rodopt.Scene(rodopt.Rod(1.0, 1.0, 0.7), rodopt.Clamp(),
                            rodopt.Clamp((0.6, 0.2, 0.3), (0, 1, 0), (0, 0, 1), turns=0.3))

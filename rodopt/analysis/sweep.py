@@ -74,14 +74,20 @@ def _batched_point_seconds(grid: Grid, make_scene, N: int, options: dict, stabil
     return float(np.median([r["seconds"] - r["build_seconds"] for r in rows])) if rows else cold
 
 
-def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bool) -> float:
+def _has_obstacles(res) -> bool:
+    """Whether the scene of the result ``res`` has obstacles (contact rows)."""
+    return bool(getattr(res.scene, "obstacles", ()))
+
+
+def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bool) -> tuple:
     """Bad input is refused before the sweep starts (``ValueError``): the factory is
     called and a point solved here, in the driver (this also builds the NLP, which forked
     local workers then share).  A point whose scene or solve is refused is skipped (it
     becomes a row with status ``error``) unless the first ``PROBE_POINTS`` all are: then
     the input is bad (an unknown parameter, an option the solver refuses).  Returns the
     seconds of a point (the solve without the build, and the stability analysis), which
-    sizes the chunks, and the model it was solved in (which sets the default batch)."""
+    sizes the chunks, the model it was solved in and whether its scene has obstacles
+    (which set the default batch)."""
     import inspect
     if not callable(make_scene):
         raise ValueError(f"make_scene must be callable, got {type(make_scene).__name__}")
@@ -112,8 +118,9 @@ def _probe(make_scene, grid: Grid, N: int, options: dict, initial, stability: bo
             res.__dict__.pop("stability", None)
             with blas_limit():  # again, for the time of a point without the builds
                 _ = res.stability
-            return time.perf_counter() - t1 + res.stats.solve_seconds, res.stats.model
-        return max(time.perf_counter() - t0 - res.stats.build_seconds, res.stats.solve_seconds), res.stats.model
+            return time.perf_counter() - t1 + res.stats.solve_seconds, res.stats.model, _has_obstacles(res)
+        return (max(time.perf_counter() - t0 - res.stats.build_seconds, res.stats.solve_seconds), res.stats.model,
+                _has_obstacles(res))
     shown = min(len(grid.points), PROBE_POINTS)
     raise ValueError(f"{first}" + (f" (and at each of the first {shown} points)" if shown > 1 else "")) from None
 
@@ -163,8 +170,10 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
         is still checked on its own, and a point that fails in a batch is solved alone
         (secant, neighbour, default).  1: one point per call.  Default
         (``rodopt.batch.default_batch``): 32 for planar scenes, whose points are cheap
-        enough that IPOPT's fixed cost per call dominates, 8 for 3D ones (a batch NLP of
-        any size builds in milliseconds: the point's own functions, mapped).
+        enough that IPOPT's fixed cost per call dominates, 8 for 3D ones and for scenes
+        with obstacles (a batch takes the iterations of its hardest point, and a contact
+        set that changes costs several); a batch NLP of any size builds in milliseconds
+        (the point's own functions, mapped).
     predictor : {"secant", "previous"}
         Start from the secant through the last two points of the line (for every
         Richardson level), or from the last point.
@@ -226,9 +235,9 @@ def sweep(make_scene: Callable[..., Any], grid, N: int = 100, *, out=None, worke
     try:
         check_picklable("make_scene", make_scene, runner.kind)
         check_picklable("initial", initial, runner.kind)
-        point_seconds, model = _probe(make_scene, g, N, solve_options, initial, stability)
+        point_seconds, model, contact = _probe(make_scene, g, N, solve_options, initial, stability)
         if batch is None:
-            batch = default_batch(model)
+            batch = default_batch(model, contact)
         manifest = {"grid": [[p[k] for k in g.names] for p in g.points], "names": list(g.names),
                     "along": g.along, "N": N,
                     "options": {k: v for k, v in solve_options.items() if k not in UNKEYED},

@@ -5,7 +5,7 @@ import argparse
 import sys
 import textwrap
 
-from rodopt.batch import BATCH, BATCH_3D
+from rodopt.batch import BATCH, BATCH_3D, BATCH_CONTACT
 from rodopt.discrete.energy import VARIANTS
 from rodopt.nlp.structure import CLAMP_FORMS, LENGTH_MODES, MODELS
 from rodopt.report.export import FORMATS as EXPORT_FORMATS
@@ -163,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="points per task (default: from the time of the first point and the overhead of a task)")
     s.add_argument("--batch", type=int, metavar="K",
                    help=f"points of a line per IPOPT call (default {BATCH} for planar scenes, {BATCH_3D} for 3D "
-                   "ones; 1: one point per call)")
+                   f"ones, {BATCH_CONTACT} with obstacles; 1: one point per call)")
     s.add_argument("--fresh", action="store_true", help="discard the checkpoints of an earlier sweep to --out")
     s.add_argument("--no-stability", dest="no_stability", action="store_true",
                    help="skip the stability verdicts (faster)")
