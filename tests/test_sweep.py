@@ -530,6 +530,31 @@ def test_the_blas_limit_holds_inside_and_is_undone_after():
         assert after == before
 
 
+def _blas_threads_after_a_solve() -> list:
+    """In a worker: solve a point, then every BLAS library's (prefix, threads)."""
+    import threadpoolctl
+
+    from rodopt.analysis.chunks import blas_limit
+    rodopt.solve(cantilever(1.0), 8)
+    with blas_limit():  # registers CasADi's OpenBLAS with threadpoolctl (the limit is already held)
+        pass
+    return [(i["prefix"], i["num_threads"]) for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"]
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="OpenBLAS starts one thread on one core: nothing to limit")
+def test_a_spawned_pool_worker_holds_casadis_openblas_to_one_thread():
+    """A local pool worker started by spawn (forkserver, Python 3.14's default on Linux,
+    starts as fresh) has not loaded CasADi's OpenBLAS when its initializer holds the BLAS
+    limit: the initializer loads it first, so that the limit covers it (it ran with one
+    thread per core before)."""
+    pytest.importorskip("threadpoolctl")
+    from rodopt.analysis import executors
+    with cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                                initializer=executors._worker_init) as ex:
+        got = ex.submit(_blas_threads_after_a_solve).result(timeout=120)
+    assert ("libcasadi-tp-openblas", 1) in got and all(n == 1 for _, n in got)
+
+
 def test_a_point_whose_reactions_fail_is_a_row_that_says_so(monkeypatch):
     """A single-level result computes its reactions when the row reads them: an error
     there is the row's message (the equilibrium itself was checked), never the end of

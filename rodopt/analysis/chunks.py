@@ -19,6 +19,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rodopt.batch import solve_many
+from rodopt.nlp.ipopt import load_ipopt
 from rodopt.result import Solution
 from rodopt.scene import Ring, Scene
 from rodopt.solve import solve
@@ -257,8 +258,12 @@ _HELD: list = []
 def hold_blas_limit() -> None:
     """One BLAS thread for the rest of this process (a local pool worker's initializer).
     Entered per chunk instead, the limit cost a forked worker's next solve ≈ 30 ms
-    (OpenBLAS starting again after the fork), and every chunk ≈ 1 ms."""
+    (OpenBLAS starting again after the fork), and every chunk ≈ 1 ms.  CasADi's OpenBLAS
+    is loaded first (``load_ipopt``): a worker started by spawn or forkserver (Python
+    3.14's default on Linux) has not loaded it yet, and a limit made before would miss
+    it (it ran with one thread per core)."""
     if not _HELD:
+        load_ipopt()
         _HELD.append(blas_limit())  # threadpoolctl applies the limit when it is made
 
 

@@ -70,6 +70,13 @@ def expand_solver(nlp, name: str) -> bool:
     return True
 
 
+def load_ipopt() -> None:
+    """Load CasADi's IPOPT plugin, and with it the OpenBLAS CasADi ships (under MUMPS),
+    if this process has not yet: a trivial ``nlpsol`` is built (milliseconds), not solved."""
+    x = ca.MX.sym("x")
+    ca.nlpsol("rodopt_load", "ipopt", {"x": x, "f": x * x}, solver_options({"print_level": 0, "sb": "yes"}))
+
+
 def solver_options(ipopt: dict) -> dict:
     """The ``nlpsol`` options for IPOPT options ``ipopt`` (without the ``ipopt.`` prefix)."""
     return {"ipopt": dict(ipopt), **NLPSOL_OPTIONS}
