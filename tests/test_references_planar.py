@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 
 from rodopt import references as ref
 from rodopt.references.rings import PINCHED_STABILITY_LIMIT, RING_STABILITY_LIMIT
-from rodopt.references.supported import PHI_MAX, THETA_MAX
+from rodopt.references.three_point import PHI_MAX, THETA_MAX
 
 RTOL = 1e-9
 GL_X, GL_W = np.polynomial.legendre.leggauss(40)

@@ -112,6 +112,14 @@ def _level_meta(lv) -> dict:
             "pair_rows": _rows_meta(lv.pair_rows), "post_sizes": lv.post_sizes}
 
 
+def _generate(folder: str, name: str, functions: list) -> None:
+    """Write the C of ``functions`` (CasADi Functions) to ``folder/name``."""
+    gen = ca.CodeGenerator(name, {"with_header": False})
+    for f in functions:
+        gen.add(f)
+    gen.generate(str(folder) + os.sep)
+
+
 def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fused: Optional[Fused] = None) -> Path:
     """Generate, compile and store the library and metadata of ``key`` (with ``fused``,
     the stack's levels function too); returns the path of the library."""
@@ -120,16 +128,13 @@ def _compile(key: str, solver: ca.Function, post: ca.Function, levels: list, fus
     if shutil.which(cc[0]) is None:
         raise ValueError(f"jit=True needs a C compiler: {cc[0]!r} was not found (set CC)")
     with tempfile.TemporaryDirectory(dir=out) as tmp:
-        cwd = os.getcwd()
-        try:  # CasADi writes the generated files into the working directory (not
-            # thread-safe: do not compile from several threads of one process at once)
-            os.chdir(tmp)
-            solver.generate_dependencies("nlp.c", {"with_header": False})
-            post.generate("post.c", {"with_header": False})
-            if fused is not None:
-                fused.fn.generate("levels.c", {"with_header": False})
-        finally:
-            os.chdir(cwd)
+        # the solver's oracle and functions, as ``generate_dependencies`` writes them (the
+        # same C), and the others, into ``tmp`` (not the working directory: no chdir, which
+        # another thread of the process would see)
+        _generate(tmp, "nlp.c", [solver.oracle()] + [solver.get_function(name) for name in solver.get_function()])
+        _generate(tmp, "post.c", [post])
+        if fused is not None:
+            _generate(tmp, "levels.c", [fused.fn])
         sources = ["nlp.c", "post.c"] + (["levels.c"] if fused is not None else [])
         # each source compiled on its own (in parallel: the solver's is the long one), then linked
         jobs = []

@@ -46,7 +46,8 @@ from .kirchhoff3d import Rod3DSolution, SpatialClamp, SpatialFreeEnd, SpatialGui
 from .ply import PlectonemePlateau, UniformPly, plectoneme_plateau, uniform_ply
 from .precurved import PrecurvedCantilever, PrecurvedEndMoment, precurved_cantilever, precurved_end_moment
 from .rings import PinchedRing, RingOnPoint, pinched_ring, ring_on_point
-from .supported import SimplySupportedBeam, ThreePointBending, simply_supported_point_load, three_point_bending
+from .supported import SimplySupportedBeam, simply_supported_point_load
+from .three_point import ThreePointBending, three_point_bending
 from .torque import TwistedUnderTorque, critical_torque, torque_tension_condition, twisted_under_torque
 from .twisted import (
     HelixRod,
