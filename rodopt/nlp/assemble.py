@@ -41,6 +41,18 @@ FEASIBILITY_TOL = 1e-7
 #: Bound-active components are excluded (their multipliers are IPOPT's bound
 #: multipliers, not returned).
 STATIONARITY_RTOL = 1e-4
+#: a success needs nodes that double precision places to within FEASIBILITY_TOL:
+#: NODE_ROUNDOFF · max|x| ≤ FEASIBILITY_TOL · L (nodes beyond ≈ 1e8 L cannot hold the
+#: support and length rows, nor be checked against them; a support sliding along a line
+#: no load pushes along, a zero mode, let IPOPT's iterates drift there)
+NODE_ROUNDOFF = 4.0 * np.finfo(float).eps
+
+
+def too_far(X: np.ndarray, L) -> np.ndarray:
+    """Whether nodes ``X`` (..., N+1, 3), in length units of rods of length ``L``
+    (scalar or (...,)), lie too far from the origin for double precision to hold
+    FEASIBILITY_TOL (``NODE_ROUNDOFF``); NaN nodes are not "too far" (checked apart)."""
+    return NODE_ROUNDOFF * np.nanmax(np.abs(X), axis=(-2, -1), initial=0.0) > FEASIBILITY_TOL * np.asarray(L)
 
 
 def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
@@ -412,6 +424,9 @@ def assemble(scene, st: Structure, nlp, p: np.ndarray, x: np.ndarray, lam_g: np.
         X, frames, theta = shape.X, shape.frames, shape.theta
         if status.success and not (np.all(np.isfinite(X)) and np.all(np.isfinite(frames))):
             status = make_status("invalid_number", "the nodes or frames are not finite", status.ipopt)
+        elif status.success and too_far(X, L):
+            status = make_status("unrepresentable", f"nodes up to {np.max(np.abs(X)) / L:.3g} L from the origin",
+                                 status.ipopt)
         # computed when first read (rodopt.result.LazyReactions): a caller that never
         # reads them does not pay for them (a sweep's table does read them)
         reactions = {} if st.start == "ring" else _lazy_reactions(scene, p, post.dLdp, B, L, shape.state.spin)

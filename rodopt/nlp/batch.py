@@ -3,7 +3,7 @@
 
 The points share one structure (the same supports, N, options; only numbers differ), so
 their NLP is K copies of one point's NLP with their own variables and parameter blocks:
-CasADi ``map`` s of the point's functions and derivatives — the Hessian and Jacobian are
+CasADi maps of the point's functions and derivatives — the Hessian and Jacobian are
 block-diagonal, and IPOPT's work per iteration grows like K while its fixed cost does not.
 A point is one structure (``RodNLP``) or the Richardson levels of one scene
 (``StackedNLP``).  The post-processing function is mapped the same way: one CasADi call

@@ -49,6 +49,7 @@ from .assemble import (
     planar_frames_many,
     reactions_many,
     stationarity_many,
+    too_far,
     violation_many,
 )
 from .batch import angles_many, arrays_of, directors_many, positions_many, spins_many, tangents_many
@@ -342,6 +343,7 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
         frames = (planar_frames_many(t, np.array([planar_director_angle(sc) for sc in scenes]))
                   if model == "planar" else orthonormal_frames(t, d2))
         finite = np.isfinite(Xr).all(axis=(1, 2)) & np.isfinite(frames).all(axis=(1, 2, 3)) & np.isfinite(Er)
+        far = too_far(Xr, L)
         for f, m in reactions.values():
             finite &= np.isfinite(f).all(axis=1) & np.isfinite(m).all(axis=1)
         rerr = {name: np.maximum(np.abs(f).max(axis=1), np.abs(m).max(axis=1)) for name, (f, m) in corr.items()}
@@ -352,12 +354,15 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
             theta = theta + d - 2.0 * math.pi * np.round(d / (2.0 * math.pi))
     out = []
     for k, scene in enumerate(scenes):
-        if negative[k] or not finite[k]:
-            # not finite: e.g. a zero mode (a slide no load pushes along) let the levels drift apart
+        if negative[k] or not finite[k] or far[k]:
+            # not finite, or too far: e.g. a zero mode (a slide no load pushes along) let the
+            # levels drift apart, or drift off together
             why = (make_status("not_asymptotic", f"extrapolated bending {Ebr[k]:.3g}, twist {Etr[k]:.3g}",
                                status.ipopt) if negative[k] else
                    make_status("invalid_number", "the extrapolated nodes, frames or reactions are not finite",
-                               status.ipopt))
+                               status.ipopt) if not finite[k] else
+                   make_status("unrepresentable", f"nodes up to {np.max(np.abs(Xr[k])) / L[k]:.3g} L from the "
+                               "origin", status.ipopt))
             out.append(level_failure(scene, sts, stack, p[k], x[k], lam[k], why, ipstats, timings[k]))
             continue
         extra = {"richardson": {"levels": levels, "energy_error_estimate": float(abs(dE[k])),

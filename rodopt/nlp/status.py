@@ -19,6 +19,11 @@ _ADVICE = {
                        "own scaling (the residual of the equilibrium equations is not small against "
                        "the forces acting; rodopt.nlp.assemble.STATIONARITY_RTOL): tighten tol; "
                        "reported as status 'inaccurate'"),
+    "unrepresentable": ("IPOPT reported success but the returned nodes lie so far from the origin that "
+                        "double precision cannot hold the constraints there to rodopt's feasibility "
+                        "tolerance (rodopt.nlp.assemble.FEASIBILITY_TOL) — typically a support sliding "
+                        "along a line no load pushes along (a zero mode), along which the rod drifted: "
+                        "hold that support or load it along its slide; reported as status 'inaccurate'"),
     "not_asymptotic": ("the Richardson levels are too coarse to extrapolate (an extrapolated elastic "
                        "energy, which cannot be negative, is): refine N; reported as status 'inaccurate'"),
     "mixed_branches": ("the Richardson levels converged to different equilibria (their difference "
