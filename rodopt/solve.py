@@ -26,7 +26,9 @@ from .validate import choice, flag, vector3
 #: its anchor (at 1e15 L the digits of the shape are lost to cancellation in x₀ + Σ r t)
 FAR = 100.0
 #: beyond this many rod lengths from the origin even the returned (absolute) nodes cannot
-#: hold FEASIBILITY_TOL (ε·1e7 ≈ 2e-9 L): refused
+#: hold FEASIBILITY_TOL (ε·1e7 ≈ 2e-9 L) with margin: refused (a result whose nodes lie
+#: beyond ≈ 1.1e8 L, where they cannot hold it at all, is never a success:
+#: ``rodopt.nlp.assemble.too_far``)
 FAR_LIMIT = 1e7
 
 

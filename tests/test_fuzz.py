@@ -18,7 +18,7 @@ default start or warm from a lone solve of the first scene); every batched succe
 pass ``check_success`` and agree with a lone ``solve`` of its scene from the same start,
 or be an equilibrium that a lone solve started at it keeps (another branch); the lone
 solves' successes are checked too.  ``DEFAULT_FAMILIES`` families by default (≈ 5 s),
-``LONG_FAMILIES`` in the long profile (≈ 1 min, section "batches" of the report).
+``LONG_FAMILIES`` in the long profile (≈ 1.5 min, section "batches" of the report).
 
 Profiles
 --------
@@ -202,6 +202,8 @@ FAMILY_STEPS = (0.02, 0.1, 0.5, 2.0)
 #: for λ ≥ 1e-2; beyond, fc.SOFT_RESIDUAL/|λ| (the bound of the perturbation check), with
 #: the energies then equal to fc.ENERGY_DROP_RTOL
 AGREE_TOL = 1e-6
+#: the most a batched point may lie from the lone solve along a soft mode, in units of L
+SOFT_CAP = 1e-3
 #: every kind of failure a family can record, one default test each
 BATCH_FAILURES = (
     "batch: exception other than ValueError", "batch: ValueError although every scene solves alone",
@@ -271,7 +273,8 @@ def _lone_right(scene, lone, opts: dict, rec, code: str, what: str) -> bool:
     extra = lone.stats.extra.get("richardson") if opts["richardson"] else None
     if opts["richardson"] and extra is None:
         sub.fail("richardson estimates missing", "res.stats.extra has no 'richardson'", code)
-    elif fc.check_success(scene, lone, sub, code, extra) or _unresolved_clamp_cell(scene, sub, opts["richardson"]):
+    elif fc.check_success(scene, lone, sub, code, extra) or _unresolved_clamp_cell(scene, lone, sub,
+                                                                                   opts["richardson"]):
         return True
     for f in sub.failures:
         rec.fail("lone: false success (fails the physics checks)", f"{what}: [{f['kind']}] {f['detail']}", code)
@@ -296,9 +299,11 @@ def _against_lone(scene, res, start, opts: dict, k: int, rec, code: str) -> None
     if dx <= AGREE_TOL * L:
         rec.count("vs lone: agree")
         return
-    lam = min(_softest(res), _softest(lone))
-    tol = max(AGREE_TOL, fc.SOFT_RESIDUAL / lam if lam > 0 else math.inf) * L if math.isfinite(lam) \
-        else AGREE_TOL * L
+    softest = [v for v in (_softest(res), _softest(lone)) if math.isfinite(v)]
+    lam = min(softest) if softest else math.nan
+    # along a soft mode the two may differ by SOFT_RESIDUAL/λ, but never by more than SOFT_CAP
+    tol = (min(max(AGREE_TOL, fc.SOFT_RESIDUAL / lam if lam > 0 else math.inf), SOFT_CAP) if softest
+           else AGREE_TOL) * L
     sc = fc.scales(scene, res)
     E_b, E_l = _energy(scene, res), _energy(scene, lone)
     detail = (f"point {k}: node distance batched vs lone {dx:.3e} (L = {L:.3g}, allowed {tol:.3e}), E batched "
@@ -314,20 +319,29 @@ def _against_lone(scene, res, start, opts: dict, k: int, rec, code: str) -> None
     if back is not None and back.success and not _lone_right(scene, back, opts, rec, pcode + "\nres = back",
                                                               f"point {k}, the lone solve from the batched point"):
         return
-    if moved <= tol:
+    if back is not None and back.success and moved <= tol:  # a failed re-solve is never "another branch"
         rec.note("batched point on another branch than the lone solve (a lone solve from it keeps it)", detail, pcode)
     else:
         rec.fail("batch: success that a lone solve from it does not keep (disagrees with the lone solve)", detail,
                  pcode)
 
 
-def _unresolved_clamp_cell(scene, sub, rich) -> bool:
-    """Whether the only failures of a success are "clamp tangent" at node clamps (no
-    Richardson): that tolerance is a resolution bound (the half cell turns like half an
-    interior node, 2ψ), which a tension boundary layer shorter than one edge breaks (at
+#: the half cell of a node clamp is "unresolved" where the boundary layer of the largest
+#: force, √(B/F), is shorter than this fraction of an edge
+BOUNDARY_LAYER_EDGES = 0.3
+
+
+def _unresolved_clamp_cell(scene, res, sub, rich) -> bool:
+    """Whether the only failures of the success ``res`` are "clamp tangent" at node clamps
+    (no Richardson) of a rod whose force boundary layer √(B/F) is shorter than
+    ``BOUNDARY_LAYER_EDGES`` of an edge: that tolerance is a resolution bound (the half cell
+    turns like half an interior node, 2ψ), which a boundary layer inside one edge breaks (at
     N = 3 under F L²/B ~ 1e3 the half cell turns by up to π while ψ ~ 1e-2), whereas the
     exact conditions of the clamp, its moment identity (``fc._check_clamp_moment``) and
     the balances, all held."""
+    sc = fc.scales(scene, res)
+    if not math.sqrt(scene.rod.bending / sc.force) < BOUNDARY_LAYER_EDGES * sc.h:
+        return False
     node_clamps = [isinstance(s, R.Clamp) and s.form == "node" for s in (scene.start, scene.end)]
     return not rich and bool(sub.failures) and all(
         f["kind"] == "clamp tangent" and node_clamps[0 if f["detail"].startswith("start") else 1]
@@ -401,7 +415,7 @@ def run_family(spec: dict, K: int, step: float, warm: bool, rec, multipliers: bo
         good = fc.check_success(scene, res, sub, pcode, extra)
         for key, v in sub.worst.items():
             rec.worst[key] = max(rec.worst.get(key, 0.0), v)
-        if not good and _unresolved_clamp_cell(scene, sub, rich):
+        if not good and _unresolved_clamp_cell(scene, res, sub, rich):
             rec.note("node clamp half cell beyond the resolved-rod bound (its moment identity and every other "
                      "check hold)", f"point {k}: {sub.failures[0]['detail']}", pcode)
             good = True
@@ -458,6 +472,9 @@ def test_fuzz_batches_cover_the_checks(batches_default):
     assert c["families"] == DEFAULT_FAMILIES
     assert c["successes: checked"] >= 2 * DEFAULT_FAMILIES, batches_default.summary()
     assert c["vs lone: agree"] >= DEFAULT_FAMILIES, batches_default.summary()
+    # the batch path itself ran: most successes came from the batched call, not a lone re-solve
+    batched = c["successes"] - sum(v for k, v in c.items() if k.startswith("success: ") and "re-solved alone" in k)
+    assert batched >= 2 * DEFAULT_FAMILIES, batches_default.summary()
 
 
 # --------------------------------------------------------------------------- long profile

@@ -215,3 +215,25 @@ def test_keyboard_interrupt_in_arclength_continuation_returns_partial_branch():
     assert not branch.complete and branch.message.startswith("interrupted")
     assert len(branch.results) >= 1 and all(r.success for r in branch.results)
     assert R.solve(CANT, N=30).success  # the process stays usable
+
+
+def test_nodes_too_far_for_double_precision_are_never_a_success():
+    """``too_far``: nodes whose float64 spacing (4ε|x|) exceeds FEASIBILITY_TOL · L cannot
+    hold the rows rodopt checks, so such a point is not a success: the bound is
+    FEASIBILITY_TOL / (4ε) ≈ 1.1e8 rod lengths, for one result (N+1, 3) or K of them
+    (K, N+1, 3) with their lengths (K,); NaN nodes are left to the finiteness check."""
+    from rodopt.nlp.assemble import NODE_ROUNDOFF, too_far
+
+    bound = FEASIBILITY_TOL / (4.0 * np.finfo(float).eps)
+    assert NODE_ROUNDOFF == 4.0 * np.finfo(float).eps and 1.0e8 < bound < 1.2e8
+    L = 2.5
+    X = np.zeros((5, 3))
+    for reach, far in ((0.0, False), (1e7, False), (0.99 * bound, False), (1.01 * bound, True), (1e17, True)):
+        X[2, 1] = -reach * L
+        assert bool(too_far(X, L)) is far
+    many = np.zeros((3, 5, 3))
+    many[1, 4, 0] = 2.0 * bound
+    many[2, 0, 2] = np.nan
+    assert too_far(many, np.array([1.0, 1.0, 1.0])).tolist() == [False, True, False]
+    status = S.make("unrepresentable", "nodes up to 4e+08 L from the origin")
+    assert status.name == "inaccurate" and not status.success and "zero mode" in status.message

@@ -225,14 +225,20 @@ def blas_limit():
 _CASADI_BLAS = []
 #: the ThreadpoolController of this process, once it has found CasADi's OpenBLAS: making
 #: one scans every loaded library (≈ 1.8 ms, at each of a sweep's chunks), its ``limit``
-#: then costs ≈ 10 µs.  CasADi loads its OpenBLAS with the first IPOPT solver, so until
-#: then a new controller is made at each call (one made earlier would miss it).
+#: then costs ≈ 10 µs.  CasADi loads its OpenBLAS with its IPOPT plugin (``load_ipopt``
+#: before the first controller); should it still be missing, a new controller is made at
+#: each call (one made earlier would miss it).
 _CONTROLLER: list = []
 
 
 def _blas_controller(threadpoolctl):
     if _CONTROLLER:
         return _CONTROLLER[0]
+    # CasADi's OpenBLAS first (``load_ipopt``): a worker started by spawn or forkserver
+    # (Python 3.14's default on Linux), or a Dask worker without a nanny, has not loaded
+    # it before its first chunk, and a limit made before would miss it (it ran with one
+    # thread per core)
+    load_ipopt()
     controller = threadpoolctl.ThreadpoolController()
     if any(lib.prefix == "libcasadi-tp-openblas" for lib in controller.lib_controllers):
         _CONTROLLER.append(controller)
@@ -258,12 +264,8 @@ _HELD: list = []
 def hold_blas_limit() -> None:
     """One BLAS thread for the rest of this process (a local pool worker's initializer).
     Entered per chunk instead, the limit cost a forked worker's next solve ≈ 30 ms
-    (OpenBLAS starting again after the fork), and every chunk ≈ 1 ms.  CasADi's OpenBLAS
-    is loaded first (``load_ipopt``): a worker started by spawn or forkserver (Python
-    3.14's default on Linux) has not loaded it yet, and a limit made before would miss
-    it (it ran with one thread per core)."""
+    (OpenBLAS starting again after the fork), and every chunk ≈ 1 ms."""
     if not _HELD:
-        load_ipopt()
         _HELD.append(blas_limit())  # threadpoolctl applies the limit when it is made
 
 

@@ -322,8 +322,9 @@ def richardson_results(scenes: list, sts: list, stack, p: np.ndarray, x: np.ndar
     N levels' planar angles (or None), ``d2`` (K, N, 3) their directors (or None),
     ``spin`` (K, 2) their torque clamps' rotations (or None), ``viol`` (K,) the largest
     constraint violations, ``timings`` one ``Timing`` per point.  A point is
-    ``not_asymptotic`` if an elastic energy extrapolates below zero and
-    ``invalid_number`` if anything extrapolated is not finite."""
+    ``not_asymptotic`` if an elastic energy extrapolates below zero, ``invalid_number``
+    if anything extrapolated is not finite, and ``unrepresentable`` if its nodes lie too
+    far from the origin for double precision (``rodopt.nlp.assemble.too_far``)."""
     levels = [st.N for st in sts]
     model = sts[0].model
     L = np.array([sc.rod.length for sc in scenes])
