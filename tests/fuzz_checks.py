@@ -443,8 +443,12 @@ def check_success(scene: R.Scene, res, rec: Recorder, code: str, rich: Optional[
         else:
             # node clamp: the ghost half cell turns by κ(0)h/2 ≈ ψ/2 of an interior node on a
             # resolved rod (factor 4 margin for the curvature changing over the end edge);
-            # on an unresolved one (ψ > 0.5) only the moment identity below holds
-            a_tol = 2 * psi_int + 1e-6 if psi_int < 0.5 else math.pi
+            # on an unresolved one only the moment identity below holds: ψ > 0.5, or the
+            # boundary layer of the largest force, √(B/F), shorter than an edge (the half
+            # cell then takes the whole turn the layer makes: up to π at N = 3 under
+            # F L²/B ~ 1e3 with ψ ~ 1e-2)
+            resolved = psi_int < 0.5 and math.sqrt(B / sc.force) >= h
+            a_tol = 2 * psi_int + 1e-6 if resolved else math.pi
             if math.isfinite(max(B, scene.rod.twisting) / h**2 * N):  # else B/h² overflows here
                 ok &= _check_clamp_moment(scene, res, rec, code, name, s, k, sc, u)
         a_tol += 2 * u / h  # the edge direction from two rounded nodes

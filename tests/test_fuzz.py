@@ -273,8 +273,7 @@ def _lone_right(scene, lone, opts: dict, rec, code: str, what: str) -> bool:
     extra = lone.stats.extra.get("richardson") if opts["richardson"] else None
     if opts["richardson"] and extra is None:
         sub.fail("richardson estimates missing", "res.stats.extra has no 'richardson'", code)
-    elif fc.check_success(scene, lone, sub, code, extra) or _unresolved_clamp_cell(scene, lone, sub,
-                                                                                   opts["richardson"]):
+    elif fc.check_success(scene, lone, sub, code, extra):
         return True
     for f in sub.failures:
         rec.fail("lone: false success (fails the physics checks)", f"{what}: [{f['kind']}] {f['detail']}", code)
@@ -324,28 +323,6 @@ def _against_lone(scene, res, start, opts: dict, k: int, rec, code: str) -> None
     else:
         rec.fail("batch: success that a lone solve from it does not keep (disagrees with the lone solve)", detail,
                  pcode)
-
-
-#: the half cell of a node clamp is "unresolved" where the boundary layer of the largest
-#: force, √(B/F), is shorter than this fraction of an edge
-BOUNDARY_LAYER_EDGES = 0.3
-
-
-def _unresolved_clamp_cell(scene, res, sub, rich) -> bool:
-    """Whether the only failures of the success ``res`` are "clamp tangent" at node clamps
-    (no Richardson) of a rod whose force boundary layer √(B/F) is shorter than
-    ``BOUNDARY_LAYER_EDGES`` of an edge: that tolerance is a resolution bound (the half cell
-    turns like half an interior node, 2ψ), which a boundary layer inside one edge breaks (at
-    N = 3 under F L²/B ~ 1e3 the half cell turns by up to π while ψ ~ 1e-2), whereas the
-    exact conditions of the clamp, its moment identity (``fc._check_clamp_moment``) and
-    the balances, all held."""
-    sc = fc.scales(scene, res)
-    if not math.sqrt(scene.rod.bending / sc.force) < BOUNDARY_LAYER_EDGES * sc.h:
-        return False
-    node_clamps = [isinstance(s, R.Clamp) and s.form == "node" for s in (scene.start, scene.end)]
-    return not rich and bool(sub.failures) and all(
-        f["kind"] == "clamp tangent" and node_clamps[0 if f["detail"].startswith("start") else 1]
-        for f in sub.failures)
 
 
 def run_family(spec: dict, K: int, step: float, warm: bool, rec, multipliers: bool = False) -> None:
@@ -415,10 +392,6 @@ def run_family(spec: dict, K: int, step: float, warm: bool, rec, multipliers: bo
         good = fc.check_success(scene, res, sub, pcode, extra)
         for key, v in sub.worst.items():
             rec.worst[key] = max(rec.worst.get(key, 0.0), v)
-        if not good and _unresolved_clamp_cell(scene, res, sub, rich):
-            rec.note("node clamp half cell beyond the resolved-rod bound (its moment identity and every other "
-                     "check hold)", f"point {k}: {sub.failures[0]['detail']}", pcode)
-            good = True
         if not good:
             how = f"re-solved alone: {batch['alone']}" if batch and batch.get("alone") else "batched"
             lone = _call(rec, pcode, "lone solve of a false success", lambda: R.solve(scene, N, initial=start, **opts))
