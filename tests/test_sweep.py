@@ -492,7 +492,7 @@ def test_the_batch_predictor_is_exact_on_a_quadratic_path_and_the_secant_on_a_li
 
 
 def test_default_chunks_are_equal_and_a_whole_number_per_worker():
-    """``default_chunk_size``: the model's optimum √(2 n o / (W t)), then made equal in a
+    """``default_chunk_size``: the model's optimum √(n o / (f W t)), then made equal in a
     number of chunks that is a multiple of W (7 chunks on 2 workers left one waiting for
     the other's fourth); a chunk's cold first points count in ``o``."""
     for n, W, t, o in ((1000, 2, 4e-4, 1.5e-3), (1000, 2, 4e-4, 6.5e-3), (37, 3, 1e-3, 1e-2), (900, 4, 1e-3, 5e-3)):

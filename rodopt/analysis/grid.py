@@ -26,6 +26,13 @@ INLINE_CHUNK_SECONDS = 5.0
 #: ... but at least this many points (where ``CHUNK_SECONDS`` allows): fewer cold
 #: starts cutting a grid line, each of which may also land on another branch
 INLINE_CHUNK_POINTS = 250
+#: the tail of a sweep on workers, as a fraction of a chunk's time: chunks are equal and a
+#: whole number per worker, so the last one ends with the spread of their times, not half
+#: a chunk (the 1000-point planar cantilever on a kept pool of 2, one core's time over
+#: the pool's in three runs: 1.49–1.73× at the 125-point chunks that a tail of 1/2 gave,
+#: 1.66–1.70× at 250, 1.75–1.95× at 500; the 10 000-point sweep 1.73× at this tail's 715,
+#: 1.79× at 500)
+TAIL_FRACTION = 0.0625
 
 
 @dataclass(frozen=True)
@@ -177,8 +184,8 @@ def plan_chunks(grid: Grid, remaining, chunk_size: int) -> list:
 def default_chunk_size(points: int, workers: int, point_seconds: float, task_seconds: float,
                        batch: int = 1) -> int:
     """Points per chunk.  With ``n`` points, ``W`` workers, ``t`` seconds a point and
-    ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + c t / 2``
-    (the last: the tail, half a chunk on average), least at ``c = √(2 n o / (W t))``; at
+    ``o`` seconds of overhead a task, a sweep takes about ``n t / W + (n / c) o / W + f c t``
+    (the last: the tail, ``f = TAIL_FRACTION`` of a chunk), least at ``c = √(n o / (f W t))``; at
     most ``n / W`` (every worker gets work), ``CHUNK_SECONDS`` of work (an interrupt or a
     lost worker costs at most that) and ``CHUNK_BOUNDS``, then made equal in a number of
     chunks that is a multiple of ``W``.  With ``batch`` > 1 a chunk is
@@ -195,7 +202,7 @@ def default_chunk_size(points: int, workers: int, point_seconds: float, task_sec
     t = max(point_seconds, 1e-4)
     share = -(-points // max(1, workers))
     if task_seconds > 0:
-        c = min(math.sqrt(2.0 * points * task_seconds / (workers * t)), share, CHUNK_SECONDS / t, hi)
+        c = min(math.sqrt(points * task_seconds / (TAIL_FRACTION * workers * t)), share, CHUNK_SECONDS / t, hi)
     else:
         c = min(share, hi, max(INLINE_CHUNK_SECONDS / t, min(INLINE_CHUNK_POINTS, CHUNK_SECONDS / t)))
     if batch > 1:
