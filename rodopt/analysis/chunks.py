@@ -229,6 +229,8 @@ _CASADI_BLAS = []
 #: before the first controller); should it still be missing, a new controller is made at
 #: each call (one made earlier would miss it).
 _CONTROLLER: list = []
+#: whether this process has loaded CasADi's IPOPT plugin for the controller (once)
+_LOADED: list = []
 
 
 def _blas_controller(threadpoolctl):
@@ -238,7 +240,9 @@ def _blas_controller(threadpoolctl):
     # (Python 3.14's default on Linux), or a Dask worker without a nanny, has not loaded
     # it before its first chunk, and a limit made before would miss it (it ran with one
     # thread per core)
-    load_ipopt()
+    if not _LOADED:
+        load_ipopt()
+        _LOADED.append(True)
     controller = threadpoolctl.ThreadpoolController()
     if any(lib.prefix == "libcasadi-tp-openblas" for lib in controller.lib_controllers):
         _CONTROLLER.append(controller)

@@ -316,6 +316,7 @@ def expand_for_compiling(sym, st: Structure) -> bool:
                if sym.solver.has_function(name))
     if size > SX_COMPILE_LIMIT:  # the MX graph's C instead: seconds to compile, not minutes
         sym.solver, sym.post = solver, post
+        sym.__dict__.pop("_expanded", None)  # undone (rodopt.nlp.ipopt.expand_solver)
         return False
     return True
 
