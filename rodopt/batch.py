@@ -67,6 +67,13 @@ BATCH_3D = 8
 #: cantilever pushed onto a floor, 200 points with ``CONTACT_WARM_START``: 0.55, 0.57 and
 #: 0.84 s at 8, 16 and 32 points per call; 2.3, 2.5 and 4.7 iterations a point)
 BATCH_CONTACT = 8
+#: IPOPT's iteration limit for a batch (the points alone keep ``max_iter``): a batch takes
+#: its hardest point's iterations, each K times a point's work, and a batch IPOPT does not
+#: solve is solved again point by point, so a point that needs hundreds of iterations
+#: (up to ``max_iter`` = 3000 by default) stops its batch here instead of carrying the
+#: other K − 1 through them; a warm sweep's batch takes 1–3, one where a contact set
+#: changes 10–16
+BATCH_MAX_ITER = 100
 
 
 def default_batch(model: str, contact: bool = False) -> int:
@@ -107,7 +114,9 @@ def solve_many(scenes: Sequence, N: int = 100, *, initial=None, batch: Optional[
         ``solve``'s keyword options.  Batching needs the default ``graph="mx"`` and no
         ``seek``; scenes with self-contact or held far from the origin are solved alone.
         With ``jit=True`` a batch maps the point's compiled library (once the point is
-        compiled), otherwise the point's functions expanded to SX.
+        compiled), otherwise the point's functions expanded to SX.  A batch stops after
+        ``BATCH_MAX_ITER`` IPOPT iterations (at most ``max_iter``); its points are then
+        solved alone, each with ``max_iter``.
 
     Returns
     -------
@@ -181,7 +190,8 @@ def _solve_batch(scenes: list, N: int, ps: list, sts: tuple, starts: list, opts:
     t0 = time.perf_counter()
     K = len(scenes)
     ipopt = ipopt_options(opts["tol"], opts["max_iter"], opts["verbose"], opts["ipopt"])
-    (bnlp, reused) = guarded_build(lambda: get_batch(list(sts), K, ipopt, opts["jit"]))
+    (bnlp, reused) = guarded_build(lambda: get_batch(list(sts), K, ipopt, opts["jit"],
+                                                     max_iter=min(ipopt["max_iter"], BATCH_MAX_ITER)))
     base = bnlp.base
     levels = len(sts) > 1
     begun = [levels_start(base, list(sts), s, scene) if levels else start_point(base, sts[0], scene, s)

@@ -65,7 +65,7 @@ def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
     def batch_sizes():  # the batch NLPs kept on the stack of the levels (rodopt.nlp.cache.get_batch)
         stacks = [obj for k, obj in _CACHE.items() if k[0] == "stack" and k[1] == levels]
         assert len(stacks) == 1
-        return sorted(stacks[0].__dict__.get("_batches", {}))
+        return sorted(K for K, _ in stacks[0].__dict__.get("_batches", {}))  # keyed (K, max_iter)
 
     first = rodopt.solve(cantilever(1.0), 20, richardson=3)
     alphas = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6]
@@ -84,6 +84,22 @@ def test_a_short_group_is_padded_to_the_batch_size_and_builds_no_second_nlp():
     unpadded = rodopt.solve_many([cantilever(a) for a in alphas], 20, initial=first, batch=4, richardson=3)
     assert [m.stats.extra["batch"].get("padded", 0) for m in unpadded] == [0] * 6
     assert batch_sizes() == [2, 4]
+
+
+def test_a_batch_stops_at_its_own_iteration_limit_and_its_points_are_solved_alone(monkeypatch):
+    """A batch takes its hardest point's iterations, K times a point's work each: it stops
+    at ``BATCH_MAX_ITER`` (made 2 here; cold starts need more), and its points are then
+    solved alone with the caller's ``max_iter`` (the default), each a success equal to a
+    lone solve."""
+    import rodopt.batch as B
+    monkeypatch.setattr(B, "BATCH_MAX_ITER", 2)
+    alphas = (1.0, 1.5, 2.0)
+    many = rodopt.solve_many([cantilever(a) for a in alphas], 20, batch=3)
+    for a, res in zip(alphas, many):
+        assert res.success and res.stats.extra["batch"]["alone"] == "the batch of 3: max_iter"
+        assert res.stats.iterations > 2  # solved alone, beyond the batch's limit
+        alone = rodopt.solve(cantilever(a), 20)
+        np.testing.assert_allclose(res.positions, alone.positions, atol=1e-9)
 
 
 def test_a_point_that_fails_in_a_batch_is_solved_alone_and_its_neighbours_are_not_poisoned():
@@ -158,7 +174,7 @@ def test_the_sweep_batches_planar_and_3d_lines_by_default():
     clear_cache()
     planar = rodopt.sweep(cantilever, {"alpha": np.linspace(0.5, 3.0, 20)}, 20, workers=1, stability=False)
     assert list(planar["batch"]) == [1, 1] + [18] * 18 and planar["success"].all()
-    assert sorted(K for nlp in _CACHE.values() for K in nlp.__dict__.get("_batches", {})) == [18]
+    assert sorted(K for nlp in _CACHE.values() for K, _ in nlp.__dict__.get("_batches", {})) == [18]
 
     turns = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65]
     framed = rodopt.sweep(twisted_clamps, {"turns": turns}, 10, workers=1, stability=False)
@@ -409,7 +425,7 @@ def test_a_batch_of_a_point_that_does_not_expand_maps_its_mx_functions_and_expan
     many = rodopt.solve_many([cantilever(a) for a in (1.1, 1.2, 1.3)], 12, initial=first, batch=3)
     more = rodopt.solve_many([cantilever(a) for a in (1.4, 1.5)], 12, initial=first, batch=2)
     bases = [nlp for nlp in _CACHE.values() if nlp.__dict__.get("_batches")]
-    assert len(bases) == 1 and sorted(bases[0]._batches) == [2, 3]
+    assert len(bases) == 1 and sorted(K for K, _ in bases[0]._batches) == [2, 3]
     assert not any(b.expanded for b in bases[0]._batches.values()) and not bases[0].post.is_a("SXFunction")
     assert len(tried) == 1
     for a, res in zip((1.1, 1.2, 1.3, 1.4, 1.5), many + more):

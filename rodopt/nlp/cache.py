@@ -3,7 +3,7 @@ options; new numbers) reuses the solver instead of building the graph again."""
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import Callable
+from typing import Callable, Optional
 
 from .batch import BatchNLP
 from .build import RodNLP
@@ -51,17 +51,20 @@ def get_stacked(structures: list, ipopt: dict, jit: bool = False) -> tuple:
     return cached(("stack", tuple(structures), tuple(sorted(ipopt.items())), jit), build)
 
 
-def get_batch(structures: list, K: int, ipopt: dict, jit: bool = False) -> tuple:
+def get_batch(structures: list, K: int, ipopt: dict, jit: bool = False, max_iter: Optional[int] = None) -> tuple:
     """The ``BatchNLP`` of K points of these structures (one, or Richardson levels) and
     whether it was cached: a map of the point's functions (``rodopt.nlp.batch``), built in
-    milliseconds and kept on the point's NLP (one per K, as long as that NLP is cached),
-    so that a sweep's groups of every size do not push built NLPs out of the cache."""
+    milliseconds and kept on the point's NLP (one per K and ``max_iter``, as long as that
+    NLP is cached), so that a sweep's groups of every size do not push built NLPs out of
+    the cache.  ``max_iter``: the batch's own IPOPT iteration limit (default ``ipopt``'s);
+    the point's NLP keeps ``ipopt``."""
     base = (get_nlp(structures[0], ipopt, jit=jit)[0] if len(structures) == 1
             else get_stacked(structures, ipopt, jit)[0])
     batches = base.__dict__.setdefault("_batches", {})
-    if int(K) in batches:
-        return batches[int(K)], True
-    batches[int(K)] = batch = BatchNLP(base, K, ipopt)
+    key = (int(K), ipopt["max_iter"] if max_iter is None else int(max_iter))
+    if key in batches:
+        return batches[key], True
+    batches[key] = batch = BatchNLP(base, K, {**ipopt, "max_iter": key[1]})
     return batch, False
 
 
