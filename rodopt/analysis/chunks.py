@@ -225,24 +225,15 @@ def blas_limit():
 _CASADI_BLAS = []
 #: the ThreadpoolController of this process, once it has found CasADi's OpenBLAS: making
 #: one scans every loaded library (≈ 1.8 ms, at each of a sweep's chunks), its ``limit``
-#: then costs ≈ 10 µs.  CasADi loads its OpenBLAS with its IPOPT plugin (``load_ipopt``
-#: before the first controller); should it still be missing, a new controller is made at
-#: each call (one made earlier would miss it).
+#: then costs ≈ 10 µs.  CasADi's OpenBLAS is loaded with its IPOPT plugin when it is
+#: registered (``_register_casadi_openblas``); should it still be missing, a new
+#: controller is made at each call (one made earlier would miss it).
 _CONTROLLER: list = []
-#: whether this process has loaded CasADi's IPOPT plugin for the controller (once)
-_LOADED: list = []
 
 
 def _blas_controller(threadpoolctl):
     if _CONTROLLER:
         return _CONTROLLER[0]
-    # CasADi's OpenBLAS first (``load_ipopt``): a worker started by spawn or forkserver
-    # (Python 3.14's default on Linux), or a Dask worker without a nanny, has not loaded
-    # it before its first chunk, and a limit made before would miss it (it ran with one
-    # thread per core)
-    if not _LOADED:
-        load_ipopt()
-        _LOADED.append(True)
     controller = threadpoolctl.ThreadpoolController()
     if any(lib.prefix == "libcasadi-tp-openblas" for lib in controller.lib_controllers):
         _CONTROLLER.append(controller)
@@ -250,9 +241,14 @@ def _blas_controller(threadpoolctl):
 
 
 def _register_casadi_openblas(threadpoolctl) -> None:
-    """Let threadpoolctl find the OpenBLAS CasADi ships (``libcasadi-tp-openblas``)."""
+    """Let threadpoolctl find the OpenBLAS CasADi ships (``libcasadi-tp-openblas``), once
+    per process, and load it (``load_ipopt``): a worker started by spawn or forkserver
+    (Python 3.14's default on Linux), or a Dask worker without a nanny, has not loaded it
+    before its first chunk, and a limit made before would miss it (it ran with one
+    thread per core)."""
     if _CASADI_BLAS:
         return
+    load_ipopt()
 
     class CasadiOpenBLAS(threadpoolctl.OpenBLASController):
         filename_prefixes = ("libcasadi-tp-openblas",)

@@ -51,8 +51,9 @@ NODE_ROUNDOFF = 4.0 * np.finfo(float).eps
 def too_far(X: np.ndarray, L) -> np.ndarray:
     """Whether nodes ``X`` (..., N+1, 3), in length units of rods of length ``L``
     (scalar or (...,)), lie too far from the origin for double precision to hold
-    FEASIBILITY_TOL (``NODE_ROUNDOFF``); NaN nodes are not "too far" (checked apart)."""
-    return NODE_ROUNDOFF * np.nanmax(np.abs(X), axis=(-2, -1), initial=0.0) > FEASIBILITY_TOL * np.asarray(L)
+    FEASIBILITY_TOL (``NODE_ROUNDOFF``); NaN nodes are not "too far" (a NaN maximum
+    compares False: finiteness is checked apart)."""
+    return NODE_ROUNDOFF * np.abs(X).max(axis=(-2, -1), initial=0.0) > FEASIBILITY_TOL * np.asarray(L)
 
 
 def stationarity(nlp, x: np.ndarray, p: np.ndarray, post) -> tuple[float, float]:
